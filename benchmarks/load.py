@@ -5,22 +5,39 @@ given, submits ``--jobs`` jobs (default 200) from ``--clients`` concurrent clien
 (default 20), streams ``--streams`` of them over WebSocket while the workers are busy,
 waits until every job is final, and prints JSON:
 
-    {"jobs", "clients", "workers", "final_states": {status: count}, "lost": n,
-     "submit_latency_ms": {"p50", "p90", "p99", "max"},
-     "chunk_delay_ms": {"n", "p50", "p99", "max"}, "wall_s"}
+    {"jobs", "clients", "arrival", "offered_rate_per_s", "workers", "final_states": {status: count},
+     "lost": n, "submit_latency_ms": {"p50", "p90", "p99", "max"}, "submissions_per_s",
+     "client_cpu_ms_per_submission", "chunk_delay_ms": {"n", "p50", "p99", "max"}, "wall_s"}
+
+Two arrival patterns (``--rate``):
+
+* closed loop (default): every client submits its next job as soon as the last one is
+  answered. Twenty requests are always in flight, so by Little's law the latency is
+  ``clients / throughput``: this measures how many submissions per second the gateway
+  takes, not what a user waits at a given load.
+* open loop (``--rate R``): submissions arrive as a Poisson stream of R per second in all
+  (each client R/C), whatever the answers do. The latency counts from the moment a
+  submission was due, so a client that falls behind adds its lag (no coordinated
+  omission).
 
 ``chunk_delay_ms`` is the time from a worker having computed a chunk (the frame's
 ``computed_at``) to a streaming client having received it; only chunks computed after
 the client connected count (earlier ones are replays). Goals (issue 5): submission p99
 under 50 ms while the workers are busy, chunk delay under 200 ms.
 
-Usage: python benchmarks/load.py [--jobs 200] [--clients 20] [--workers N] [--streams 10] [--url URL --token T]
+The submitters use aiohttp: httpx's client costs 4-7 ms of CPU per request on the
+development machine (2 cores), more than the gateway spends on the submission (about
+3 ms), so with it the benchmark measured its own client (docs/service.md).
+
+Usage: python benchmarks/load.py [--jobs 200] [--clients 20] [--rate R] [--workers N] [--streams 10]
+                                 [--url URL --token T]
 """
 
 from __future__ import annotations
 
 import argparse
 import asyncio
+import gc
 import json
 import os
 import socket
@@ -31,6 +48,7 @@ import tempfile
 import time
 from pathlib import Path
 
+import aiohttp
 import httpx
 import numpy as np
 import websockets
@@ -70,46 +88,84 @@ async def _stream(url: str, job_id: str, headers: dict, delays: list) -> None:
                 delays.append(now - header["computed_at"])
 
 
-async def run(url: str, token: str | None, n_jobs: int, n_clients: int, n_streams: int) -> dict:
+async def run(url: str, token: str | None, n_jobs: int, n_clients: int, n_streams: int,
+              rate: float | None = None, seed: int = 1, wait: bool = True) -> dict:
     headers = {"Authorization": f"Bearer {token}"} if token else {}
     latencies: list[float] = []
     ids: list[str] = []
     delays: list[float] = []
     streams: list[asyncio.Task] = []
     counter = iter(range(n_jobs))
-    limits = httpx.Limits(max_connections=n_clients)
-    async with httpx.AsyncClient(base_url=url, headers=headers, timeout=30, limits=limits) as client:
-        async def submitter():
+    body = json.dumps(JOB).encode()
+    post_headers = {**headers, "Content-Type": "application/json"}
+    rng = np.random.default_rng(seed)
+    # This client is part of the measurement: a full garbage collection over the ~200k
+    # objects its imports left (aiohttp, httpx, numpy) stalls every request in flight.
+    gc.collect()
+    gc.freeze()
+    cpu0 = time.process_time()
+    connector = aiohttp.TCPConnector(limit=n_clients)
+    async with aiohttp.ClientSession(url, connector=connector) as session:
+        async def submit(i: int, due: float) -> None:
+            async with session.post("/api/jobs", data=body, headers=post_headers) as r:
+                text = await r.text()
+                latencies.append(time.perf_counter() - due)
+                if r.status != 201:
+                    raise RuntimeError(f"submission {i}: HTTP {r.status}: {text[:300]}")
+            ids.append(json.loads(text)["id"])
+            # Stream every k-th job; it is queued behind others, so its chunks are live.
+            if len(streams) < n_streams and i % max(1, n_jobs // max(1, n_streams)) == 0:
+                streams.append(asyncio.create_task(_stream(url, ids[-1], headers, delays)))
+
+        async def closed_loop_client() -> None:
             for i in counter:
-                t0 = time.perf_counter()
-                r = await client.post("/api/jobs", json=JOB)
-                latencies.append(time.perf_counter() - t0)
-                r.raise_for_status()
-                ids.append(r.json()["id"])
-                # Stream every k-th job; it is queued behind others, so its chunks are live.
-                if len(streams) < n_streams and i % max(1, n_jobs // max(1, n_streams)) == 0:
-                    streams.append(asyncio.create_task(_stream(url, ids[-1], headers, delays)))
+                await submit(i, time.perf_counter())
+
+        async def open_loop_client(gaps: np.ndarray, first: int) -> None:
+            due = time.perf_counter()
+            pending = []
+            for k, gap in enumerate(gaps):
+                due += gap
+                await asyncio.sleep(max(0.0, due - time.perf_counter()))
+                pending.append(asyncio.create_task(submit(first + k * n_clients, due)))
+            await asyncio.gather(*pending)
 
         t0 = time.perf_counter()
-        await asyncio.gather(*(submitter() for _ in range(n_clients)))
-        states: dict[str, str] = {}
-        while len(states) < len(ids):
-            page, offset = [], 0
-            while True:
-                r = (await client.get("/api/jobs", params={"limit": 500, "offset": offset})).json()
-                page += r["items"]
-                offset += 500
-                if offset >= r["total"]:
-                    break
-            states = {j["id"]: j["status"] for j in page if j["id"] in set(ids) and j["status"] in FINAL}
-            await asyncio.sleep(0.5)
+        if rate is None:
+            await asyncio.gather(*(closed_loop_client() for _ in range(n_clients)))
+        else:
+            shares = [len(range(c, n_jobs, n_clients)) for c in range(n_clients)]
+            await asyncio.gather(*(open_loop_client(rng.exponential(n_clients / rate, size=m), c)
+                                   for c, m in enumerate(shares)))
+        submit_wall = time.perf_counter() - t0
+        client_cpu = time.process_time() - cpu0
+        async with httpx.AsyncClient(base_url=url, headers=headers, timeout=30) as client:
+            states: dict[str, str] = {}
+            wanted = set(ids)
+            while wait and len(states) < len(ids):
+                page, offset = [], 0
+                while True:
+                    r = (await client.get("/api/jobs", params={"limit": 500, "offset": offset})).json()
+                    page += r["items"]
+                    offset += 500
+                    if offset >= r["total"]:
+                        break
+                states = {j["id"]: j["status"] for j in page if j["id"] in wanted and j["status"] in FINAL}
+                await asyncio.sleep(0.5)
         wall = time.perf_counter() - t0
+        if not wait:
+            for t in streams:
+                t.cancel()
         await asyncio.gather(*streams, return_exceptions=True)
     counts: dict[str, int] = {}
     for s in states.values():
         counts[s] = counts.get(s, 0) + 1
-    return {"jobs": n_jobs, "clients": n_clients, "final_states": counts, "lost": n_jobs - len(states),
-            "submit_latency_ms": _pct(latencies), "chunk_delay_ms": _pct(delays), "wall_s": round(wall, 2)}
+    return {"jobs": n_jobs, "clients": n_clients, "arrival": "closed loop" if rate is None else "open loop (Poisson)",
+            "offered_rate_per_s": rate, "final_states": counts,
+            "lost": n_jobs - len(states) if wait else None,
+            "submit_latency_ms": _pct(latencies), "submissions_per_s": round(n_jobs / submit_wall, 1),
+            "client_cpu_ms_per_submission": round(client_cpu / n_jobs * 1e3, 2),
+            "chunk_delay_ms": _pct(delays), "wall_s": round(wall, 2)}
 
 
 def main() -> None:
@@ -117,7 +173,11 @@ def main() -> None:
     p.add_argument("--jobs", type=int, default=200)
     p.add_argument("--clients", type=int, default=20)
     p.add_argument("--streams", type=int, default=10)
+    p.add_argument("--rate", type=float, default=None,
+                   help="open loop: submissions per second in all (Poisson); default: closed loop")
     p.add_argument("--workers", type=int, default=None)
+    p.add_argument("--no-wait", action="store_true",
+                   help="stop after the submissions (latency only; no final states, lost = null)")
     p.add_argument("--url")
     p.add_argument("--token")
     a = p.parse_args()
@@ -144,7 +204,7 @@ def main() -> None:
             proc.kill()
             raise SystemExit("server did not become ready")
     try:
-        out = asyncio.run(run(a.url, a.token, a.jobs, a.clients, a.streams))
+        out = asyncio.run(run(a.url, a.token, a.jobs, a.clients, a.streams, a.rate, wait=not a.no_wait))
         out["workers"] = httpx.get(f"{a.url}/health", timeout=5).json()["workers"]
         print(json.dumps(out, indent=2))
     finally:

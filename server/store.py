@@ -44,6 +44,7 @@ CREATE TABLE IF NOT EXISTS jobs (
     cancel_requested INTEGER NOT NULL DEFAULT 0
 );
 CREATE INDEX IF NOT EXISTS jobs_status_seq ON jobs (status, seq);
+CREATE INDEX IF NOT EXISTS jobs_seq ON jobs (seq);
 """
 
 _COLUMNS = ("id", "seq", "status", "title", "preset", "created_at", "started_at", "finished_at", "progress",
@@ -62,6 +63,12 @@ class JobStore:
         # NORMAL in WAL mode: a power cut may lose the last commits but never corrupts.
         self._db.execute("PRAGMA synchronous=NORMAL")
         self._db.executescript(_SCHEMA)
+        # The queue length is asked on every submission and every /health; counting the
+        # index costs O(queue) (1.6 ms at 3600 queued), so the one writer keeps it here.
+        self._queued = self._count_queued()
+
+    def _count_queued(self) -> int:
+        return self._db.execute("SELECT COUNT(*) FROM jobs WHERE status = 'queued'").fetchone()[0]
 
     def close(self) -> None:
         with self._lock:
@@ -82,6 +89,7 @@ class JobStore:
                 "INSERT INTO jobs (id, seq, status, title, preset, scenario, created_at, duration_s) "
                 "SELECT ?, COALESCE(MAX(seq), 0) + 1, 'queued', ?, ?, ?, ?, ? FROM jobs RETURNING seq",
                 (job_id, title, preset, json.dumps(scenario), now, duration_s)).fetchone()[0]
+            self._queued += 1
         return {"id": job_id, "seq": seq, "status": "queued", "title": title, "preset": preset, "created_at": now,
                 "started_at": None, "finished_at": None, "progress": 0.0, "simulated_s": 0.0,
                 "duration_s": float(duration_s), "error": None, "attempts": 0, "requeues": 0,
@@ -97,7 +105,7 @@ class JobStore:
         """queued -> running (attempts + 1); False when the job is no longer queued."""
         cur = self._exec("UPDATE jobs SET status = 'running', started_at = ?, attempts = attempts + 1, "
                          "progress = 0, simulated_s = 0 WHERE id = ? AND status = 'queued'", (time.time(), job_id))
-        return cur.rowcount == 1
+        return self._left_queue(cur)
 
     def finish(self, job_id: str, status: str, error: str | None = None) -> None:
         assert status in FINAL
@@ -109,7 +117,14 @@ class JobStore:
         cur = self._exec("UPDATE jobs SET status = 'cancelled', finished_at = ?, cancel_requested = 1, "
                          "error = 'cancelled before it started' WHERE id = ? AND status = 'queued'",
                          (time.time(), job_id))
-        return cur.rowcount == 1
+        return self._left_queue(cur)
+
+    def _left_queue(self, cur: sqlite3.Cursor) -> bool:
+        if cur.rowcount != 1:
+            return False
+        with self._lock:
+            self._queued -= 1
+        return True
 
     def delete(self, job_id: str) -> None:
         self._exec("DELETE FROM jobs WHERE id = ?", (job_id,))
@@ -132,6 +147,7 @@ class JobStore:
             self._db.execute(
                 "UPDATE jobs SET error = interrupted_reason WHERE status = 'interrupted' AND finished_at = ?", (now,))
             self._db.execute("COMMIT")
+            self._queued = self._count_queued()
         return ids
 
     # ------------------------------------------------------------------ reads
@@ -155,4 +171,6 @@ class JobStore:
         return [r[0] for r in rows]
 
     def count(self, status: str) -> int:
+        if status == "queued":
+            return self._queued
         return self._exec("SELECT COUNT(*) FROM jobs WHERE status = ?", (status,)).fetchone()[0]

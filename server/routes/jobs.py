@@ -66,10 +66,12 @@ def _results_dir(manager, store, job_id: str) -> Path:
 @router.post("", status_code=status.HTTP_201_CREATED, response_model=JobPublic,
              responses={413: {"description": "request body too large"}, 422: {"description": "invalid scenario"},
                         429: {"description": "queue full"}})
-async def create_job(body: JobCreate, manager: ManagerDep, settings: SettingsDep) -> Response:
+async def create_job(body: JobCreate, request: Request) -> Response:
     """Queue a simulation: ``{"scenario": {...}}`` or ``{"preset": name, "overrides": {...}}``."""
     # async on purpose: validation and the insert take about a millisecond, less than a
-    # hop through the thread pool costs under load.
+    # hop through the thread pool costs under load. The manager and settings come from the
+    # app state directly: FastAPI's dependency resolution was a tenth of a submission.
+    manager, settings = request.app.state.manager, request.app.state.settings
     data, preset = _scenario_from_request(body)
     problems = refuse_client_paths(data)
     if problems:

@@ -91,13 +91,21 @@ def preset_path(kind: str, name: str) -> Path:
     PresetError
         Unknown name, with a "did you mean" hint and the list of known names.
     """
+    _check_kind(kind)
+    path = _paths_by_key(kind).get(_normalise(name))
+    if path is not None:
+        return path
     names = preset_names(kind)
-    key = _normalise(name)
-    for n in names:
-        if n.lower() == key:
-            return PRESET_DIR / _KINDS[kind][0] / f"{n}.toml"
-    hint = did_you_mean(key, names, cutoff=0.5)
+    hint = did_you_mean(_normalise(name), names, cutoff=0.5)
     raise PresetError(f"unknown {kind} preset {name!r}{hint} Known: {', '.join(names)}.")
+
+
+@functools.lru_cache(maxsize=None)
+def _paths_by_key(kind: str) -> dict[str, Path]:
+    # Once per process, like _names_in: a scenario validation looks presets up four times
+    # and pathlib's joins were a third of its cost in the job service.
+    folder = PRESET_DIR / _KINDS[kind][0]
+    return {n.lower(): folder / f"{n}.toml" for n in _names_in(folder)}
 
 
 @functools.lru_cache(maxsize=None)
