@@ -131,6 +131,18 @@ def test_static_wheel_loads_equal_the_weight_shares(preset):
     assert 2 * k_nest * dz_nest == pytest.approx((p.mass_carbody / 2 + p.mass_bolster) * GRAVITY, rel=1e-3)
 
 
+def bolster_yaw_response(asm, state, q):
+    """Yaw moment on bogie 1's bolster [N m] and the internal-state rates (shape
+    (n_internal,)) with the coordinates q and the velocities and internal states of state."""
+    m = asm.model
+    probe, geo_out, rail_probe = contact_probe(m)
+    acc = np.zeros(asm.n_dof)
+    edot = np.zeros(asm.n_internal)
+    accelerations(m, 0.0, q, state.v, state.e, state.clock[1], acc, edot, work_arrays(m), probe, geo_out,
+                  rail_probe)
+    return acc[1 * 5 + 4] * m.body_mass[1, 4], edot
+
+
 def test_bogie_yaws_freely_with_its_side_frames_shifting():
     """Kinematics of the three-piece bogie: yawing the bolster alone by 1 mrad shears the
     nests longitudinally (Ksx/2 at 4 points, lever d: about 7.9 kN m); the rigid bogie
@@ -141,15 +153,9 @@ def test_bogie_yaws_freely_with_its_side_frames_shifting():
     p = scn.vehicle.resolved
     asm = assemble(scn)
     state, _ = initial_state(asm)
-    m = asm.model
-    w = work_arrays(m)
-    probe, geo_out, rail_probe = contact_probe(m)
 
     def bolster_moment(q):
-        acc = np.zeros(asm.n_dof)
-        accelerations(m, 0.0, q, state.v, state.e, state.clock[1], acc, np.zeros(0), w, probe, geo_out,
-                      rail_probe)
-        return acc[1 * 5 + 4] * m.body_mass[1, 4]
+        return bolster_yaw_response(asm, state, q)[0]
 
     m0 = bolster_moment(state.q.copy())
     psi, d = 1e-3, p.side_frame_semi_span
@@ -183,20 +189,10 @@ def test_stuck_wedges_and_centre_plate_restrain_the_bolster_yaw():
         scn = load_scenario(doc)
         asm = assemble(scn)
         state, _ = initial_state(asm)
-        m = asm.model
-        w = work_arrays(m)
-        probe, geo_out, rail_probe = contact_probe(m)
-
-        def bolster_moment(q):
-            acc = np.zeros(asm.n_dof)
-            edot = np.zeros(asm.n_internal)
-            accelerations(m, 0.0, q, state.v, state.e, state.clock[1], acc, edot, w, probe, geo_out, rail_probe)
-            return acc[1 * 5 + 4] * m.body_mass[1, 4], edot
-
-        m0, edot0 = bolster_moment(state.q.copy())
+        m0, edot0 = bolster_yaw_response(asm, state, state.q.copy())
         q = state.q.copy()
         q[1 * 5 + 4] += 1e-4
-        m1, edot1 = bolster_moment(q)
+        m1, edot1 = bolster_yaw_response(asm, state, q)
         results[model] = (state.q, m1 - m0, asm, edot0, edot1)
     q_s, dm_s, asm_s, _, _ = results["smoothed_coulomb"]
     q_e, dm_e, asm_e, edot0, edot1 = results["elasto_plastic"]
