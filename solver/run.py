@@ -56,6 +56,9 @@ class State:
 #: state 9 mm outward: on a curve its full Newton step is some 0.1 m (the low conicity at
 #: the centre). Steps limited to 1 mm walk out to steady curving and end quadratically.
 MAX_WHEELSET_STEP = 1e-3
+#: A Newton step that cuts the scaled residual at least by this factor keeps its Jacobian
+#: for the next step (see ``_newton``).
+REUSE_RATE = 0.25
 
 
 @dataclass
@@ -126,6 +129,13 @@ def _newton(asm, work, q, v, e, x_w0, u, ws_cols, max_iter, tol, stage):
     its rail or more than doubles the Jacobi-scaled residual norm (each residual divided
     by its diagonal stiffness: a displacement, so rows of different units compare); a
     flange contact on rigid rails turns 1 mm of overshoot into a meganewton.
+
+    The Jacobian (and its LU factors) is kept while the steps it gives converge fast:
+    a step that was taken whole and cut the scaled residual at least by ``REUSE_RATE``
+    keeps it for the next step (a chord step: one force evaluation and a back-substitution
+    instead of one evaluation per unknown and a factorisation, ~0.4 s for the 1500-DOF
+    model); otherwise it is evaluated afresh. Near the solution a chord step converges
+    linearly at the rate of the Jacobian's change, so the test decides at every step.
     """
     m = asm.model
     w, probe, geo_out, rail_probe, acc, edot = work
@@ -142,16 +152,28 @@ def _newton(asm, work, q, v, e, x_w0, u, ws_cols, max_iter, tol, stage):
         lifted = np.any(probe[:, :, 0, wr.F_ACTIVE] <= 0.0)
         return np.inf if lifted else float(np.linalg.norm(u.residual(acc, edot) * scale))
 
+    from scipy.linalg import lu_factor, lu_solve
+
+    lu = None
+    last_size = np.inf
     for it in range(max_iter):
-        res0, jac = _static_jacobian(m, w, probe, geo_out, rail_probe, q, v, e, x_w0, u, acc, edot)
-        try:
-            step = np.linalg.solve(jac, -res0)
-        except np.linalg.LinAlgError:
-            free = np.nonzero(~np.any(jac != 0.0, axis=1))[0]
-            names = ", ".join(_describe_unknown(asm, u, int(i)) for i in free[:4]) or "no single DOF (a mechanism)"
-            raise SimulationError(
-                f"static equilibrium ({stage}): singular Jacobian at Newton iteration {it + 1} (no static "
-                f"stiffness in {names}; a wheel may have left the rail)") from None
+        chord = lu is not None
+        if lu is None:
+            res0, jac = _static_jacobian(m, w, probe, geo_out, rail_probe, q, v, e, x_w0, u, acc, edot)
+            lu = lu_factor(jac, check_finite=False)
+            if not np.all(np.diag(lu[0]) != 0.0):
+                free = np.nonzero(~np.any(jac != 0.0, axis=1))[0]
+                names = ", ".join(_describe_unknown(asm, u, int(i)) for i in free[:4]) or "no single DOF (a mechanism)"
+                raise SimulationError(
+                    f"static equilibrium ({stage}): singular Jacobian at Newton iteration {it + 1} (no static "
+                    f"stiffness in {names}; a wheel may have left the rail)")
+            diag = np.abs(np.diag(jac))
+            scale = 1.0 / np.maximum(diag, 1e-9 * diag.max())
+        else:
+            u.track_rates.apply(q, v)
+            accelerations(m, 0.0, q, v, e, x_w0, acc, edot, w, probe, geo_out, rail_probe)
+            res0 = u.residual(acc, edot)
+        step = lu_solve(lu, -res0, check_finite=False)
         if not np.all(np.isfinite(step)):
             break
         factor = 1.0
@@ -163,11 +185,11 @@ def _newton(asm, work, q, v, e, x_w0, u, ws_cols, max_iter, tol, stage):
             factor = max_spin_step / spin_step
         step *= factor
         x0 = u.get(q, v, e)
-        diag = np.abs(np.diag(jac))
-        scale = 1.0 / np.maximum(diag, 1e-9 * diag.max())
-        limit = 2.0 * float(np.linalg.norm(res0 * scale))
-        for _ in range(12):
-            if trial(x0 + step, scale) <= limit:
+        before = float(np.linalg.norm(res0 * scale))
+        limit = 2.0 * before
+        for halvings in range(12):
+            after = trial(x0 + step, scale)
+            if after <= limit:
                 break
             step *= 0.5
         else:
@@ -176,8 +198,19 @@ def _newton(asm, work, q, v, e, x_w0, u, ws_cols, max_iter, tol, stage):
                 f"static equilibrium ({stage}): no Newton step at iteration {it + 1} keeps every wheel on "
                 f"its rail without a growing residual; the start position may have no steady state at this "
                 f"speed (start the run where the line is not curved)")
-        if np.abs(step).max() < tol:
+        size = float(np.abs(step).max())
+        if chord:
+            # A chord step converges linearly at the rate rho, so the error left is about
+            # size * rho / (1 - rho); rho from the last two steps.
+            rho = size / max(last_size, 1e-300)
+            converged = size < tol and (rho < 0.5 and size * rho / (1.0 - rho) < 0.1 * tol)
+        else:
+            rho, converged = 0.0, size < tol
+        if converged:
             return it + 1, float(np.abs(res0).max())
+        last_size = size
+        if factor < 1.0 or halvings > 0 or after > REUSE_RATE * before or rho > 0.5:
+            lu = None
         # A contact point that jumps across the profile (a worn tread at the flange root)
         # puts a kink in the residual, and Newton may end in a two-step cycle around it. A
         # cycle that moves no displacement by more than 10 um and no spin rate by more than
