@@ -466,12 +466,14 @@ def check_time_step(asm: Assembly, tp, geo) -> None:
 
 
 def work_arrays(model: Model):
-    """Scratch arrays of ``accelerations`` (allocated once per run)."""
+    """Scratch arrays of ``accelerations`` (allocated once per run; the kernel allocates
+    nothing itself)."""
     nb = model.body_mass.shape[0]
+    nw = model.ws_body.shape[0]
     n_max, ns = model.sines.shape
     return (
         np.zeros((nb, 6)),  # frames
-        np.zeros(n_max),  # mode sines at a point
+        np.zeros((nw, n_max)),  # mode sines under each wheelset (read by record_state too)
         np.zeros((n_max, 6)),  # pad combinations of the rail modal coordinates
         np.zeros((ns, 6)),  # the same at the sleepers
         np.zeros((ns, 6)),  # rail seat forces

@@ -41,7 +41,6 @@ constants of this module.
 
 import math
 
-import numpy as np
 from solver.kernel.jit import kernel_inline, kernel_jit
 
 # Wheel parameter vector (per side): index constants.
@@ -173,17 +172,17 @@ def trace_point(eta, r, drdeta, b, y_w, z_w, basis):
 
 
 @kernel_inline
-def _frame(wpar, rpar, y_w, z_w, phi, psi, state):
-    """Every per-call constant of the gap function, as one flat tuple (see ``_gap``)."""
+def _frame(wpar, rpar, y_w, z_w, phi, psi, r_dy, r_dz, phr):
+    """Every per-call constant of the gap function, as one flat tuple (see ``_gap``).
+    ``r_dy, r_dz, phr``: the rail state (``S_DY, S_DZ, S_PHI``), right-side form."""
     ax, ay, lx, ly, lz, cx, cy, cz = wheelset_basis(phi, psi)
     inv_amp = 1.0 / math.sqrt(cx * cx + ax * ax)
     # Rail torsion about its torsion centre: the displaced centre, and the inverse
     # rotation R(-phi_r) that takes track points into the rail's own frame.
     c_y = rpar[R_CY]
     c_z = rpar[R_CZ]
-    phr = state[S_PHI]
     return (ax, ay, lx, ly, lz, cx, cy, cz, inv_amp, wpar[W_B], y_w, z_w,
-            c_y + state[S_DY], c_z + state[S_DZ], math.cos(phr), math.sin(phr),
+            c_y + r_dy, c_z + r_dz, math.cos(phr), math.sin(phr),
             c_y - rpar[R_Y], c_z - rpar[R_Z], rpar[R_U0], 1.0 / rpar[R_DU], rpar[R_N] - 1.0)
 
 
@@ -248,6 +247,13 @@ def _coarse_gap(eta, r, drdeta, f, rail):
 
 
 @kernel_inline
+def _coarse_node_gap(k, wheel, wpar, f, rail):
+    """:func:`_coarse_gap` at wheel sample k."""
+    g, _ = _coarse_gap(wpar[W_ETA0] + k * wpar[W_DETA], wpar[W_R0] + wheel[0, k], wheel[1, k], f, rail)
+    return g
+
+
+@kernel_inline
 def _gap_at(eta, wheel, wpar, f, rail):
     """Smooth gap at a continuous wheel coordinate (Hermite wheel radius, linear slope)."""
     n = int(wpar[W_N])
@@ -304,7 +310,7 @@ def _refine(k, stride, wheel, wpar, f, rail):
 
 
 @kernel_jit
-def _evaluate(eta, wheel, wpar, rail, rpar, f, phi, state, row):
+def _evaluate(eta, wheel, wpar, rail, rpar, f, phi, r_phi, row):
     """Fill ``row`` (one contact slot) with every contact quantity at wheel coordinate ``eta``."""
     n = int(wpar[W_N])
     r = wpar[W_R0] + _hermite(wheel, wpar[W_ETA0], wpar[W_DETA], n, eta)
@@ -318,7 +324,7 @@ def _evaluate(eta, wheel, wpar, rail, rpar, f, phi, state, row):
     row[C_GAP] = gap
     # Contact angle: the rail surface falls toward the gauge side where it carries the
     # wheel (dz/du < 0, z down); rail torsion turns it by -phi_r (right-side form).
-    gamma = math.atan(-slope) - state[S_PHI]
+    gamma = math.atan(-slope) - r_phi
     row[C_GAMMA] = gamma
     row[C_DELTA] = gamma + phi  # seed: gamma_R = delta_R - phi
     row[C_ETA] = eta
@@ -334,7 +340,7 @@ def _evaluate(eta, wheel, wpar, rail, rpar, f, phi, state, row):
 
 
 @kernel_jit
-def side_contacts(wheel, wpar, rail, rpar, y_w, z_w, phi, psi, state, stride, ridge, out, scratch):
+def side_contacts(wheel, wpar, rail, rpar, y_w, z_w, phi, psi, r_dy, r_dz, r_phi, stride, ridge, out):
     """Up to two contact points of one wheel on its rail, in right-side form.
 
     Parameters
@@ -350,8 +356,9 @@ def side_contacts(wheel, wpar, rail, rpar, y_w, z_w, phi, psi, state, stride, ri
     y_w, z_w, phi, psi : float
         Wheelset lateral [m], vertical [m, down] position of its centre, roll and yaw [rad],
         already mirrored for the left side.
-    state : ndarray, shape (3,)
-        Rail lateral and vertical displacement [m] and torsion [rad] (``S_*``), mirrored.
+    r_dy, r_dz, r_phi : float
+        Rail lateral and vertical displacement [m] and torsion [rad] (``S_DY, S_DZ,
+        S_PHI``), mirrored.
     stride : int
         Coarse scan step in wheel samples.
     ridge : float
@@ -359,55 +366,49 @@ def side_contacts(wheel, wpar, rail, rpar, y_w, z_w, phi, psi, state, stride, ri
         far [m] above the shallower one; otherwise they are one contact region.
     out : ndarray, shape (2, C_NQ)
         Slot 0: the deepest contact; slot 1: a second, separate one (flange or tread), if any.
-    scratch : ndarray, shape (>= n/stride + 2,)
-        Work space for the coarse gaps.
     """
     n = int(wpar[W_N])
     out[0, C_VALID] = 0.0
     out[1, C_VALID] = 0.0
     out[0, C_GAP] = NO_CONTACT_GAP
     out[1, C_GAP] = NO_CONTACT_GAP
-    f = _frame(wpar, rpar, y_w, z_w, phi, psi, state)
+    f = _frame(wpar, rpar, y_w, z_w, phi, psi, r_dy, r_dz, r_phi)
     # Scan only the part of the wheel that can lie over the rail head (with a margin
     # for roll, yaw and rail motion): eta ~ rail position - wheelset position - tape circle.
     margin = 0.005
-    eta_lo = rpar[R_Y] + rpar[R_ULO] + state[S_DY] - y_w - wpar[W_B] - margin
-    eta_hi = rpar[R_Y] + rpar[R_UHI] + state[S_DY] - y_w - wpar[W_B] + margin
+    eta_lo = rpar[R_Y] + rpar[R_ULO] + r_dy - y_w - wpar[W_B] - margin
+    eta_hi = rpar[R_Y] + rpar[R_UHI] + r_dy - y_w - wpar[W_B] + margin
     k_lo = max(int((eta_lo - wpar[W_ETA0]) / wpar[W_DETA]), 0)
     k_hi = min(int((eta_hi - wpar[W_ETA0]) / wpar[W_DETA]) + 1, n - 1)
     if k_hi <= k_lo:
         return
     nc = (k_hi - k_lo) // stride + 1
-    if nc > scratch.size:
-        nc = scratch.size
-    e0 = wpar[W_ETA0]
-    de = wpar[W_DETA]
-    r0 = wpar[W_R0]
-    for j in range(nc):
-        k = k_lo + j * stride
-        g, _ = _coarse_gap(e0 + k * de, r0 + wheel[0, k], wheel[1, k], f, rail)
-        scratch[j] = g
-    # Local minima of the coarse gaps, merged where no ridge separates them.
+    # Local minima of the coarse gaps (scanned in one pass, each gap computed once, one
+    # ahead of the node it decides), merged where no ridge separates them.
     best_j = -1
     best_g = NO_CONTACT_GAP
     second_j = -1
     second_g = NO_CONTACT_GAP
     last_j = -1  # the last kept minimum
+    last_g = 0.0  # its gap
     ridge_max = -1e300  # highest gap since the last kept minimum
+    left = 1e300
+    g = _coarse_node_gap(k_lo, wheel, wpar, f, rail)
     for j in range(nc):
-        g = scratch[j]
-        left = scratch[j - 1] if j > 0 else 1e300
-        right = scratch[j + 1] if j + 1 < nc else 1e300
+        right = _coarse_node_gap(k_lo + (j + 1) * stride, wheel, wpar, f, rail) if j + 1 < nc else 1e300
         if g < NO_CONTACT_GAP and g <= left and g < right:
-            if last_j >= 0 and ridge_max - max(scratch[last_j], g) < ridge:
+            if last_j >= 0 and ridge_max - max(last_g, g) < ridge:
                 # same contact region as the last minimum: keep the deeper one
-                if g < scratch[last_j]:
+                if g < last_g:
                     if best_j == last_j:
                         best_j, best_g = j, g
                     elif second_j == last_j:
                         second_j, second_g = j, g
                     last_j = j
+                    last_g = g
                 ridge_max = -1e300 if last_j == j else ridge_max
+                left = g
+                g = right
                 continue
             if g < best_g:
                 second_j, second_g = best_j, best_g
@@ -415,18 +416,21 @@ def side_contacts(wheel, wpar, rail, rpar, y_w, z_w, phi, psi, state, stride, ri
             elif g < second_g:
                 second_j, second_g = j, g
             last_j = j
+            last_g = g
             ridge_max = -1e300
         elif g > ridge_max:
             ridge_max = g
+        left = g
+        g = right
     if best_j < 0:
         return
     if second_j >= 0 and second_g < best_g:
         best_j, second_j = second_j, best_j
     eta = _refine(k_lo + best_j * stride, stride, wheel, wpar, f, rail)
-    _evaluate(eta, wheel, wpar, rail, rpar, f, phi, state, out[0])
+    _evaluate(eta, wheel, wpar, rail, rpar, f, phi, r_phi, out[0])
     if second_j >= 0:
         eta = _refine(k_lo + second_j * stride, stride, wheel, wpar, f, rail)
-        _evaluate(eta, wheel, wpar, rail, rpar, f, phi, state, out[1])
+        _evaluate(eta, wheel, wpar, rail, rpar, f, phi, r_phi, out[1])
         if out[1, C_GAP] < out[0, C_GAP]:
             for q in range(C_NQ):
                 tmp = out[0, q]
@@ -455,15 +459,11 @@ def wheelset_contacts(wheels, wpars, rails, rpars, y_w, z_w, phi, psi, states, s
         [side, slot, quantity]; lateral quantities (C_Y) converted back to the track frame.
         C_GAMMA and C_DELTA keep the seed's convention (positive toward the flange on both sides).
     """
-    mirrored = np.empty(3)
-    scratch = np.empty(int(max(wpars[0, W_N], wpars[1, W_N])) // max(stride, 1) + 2)
     for side in range(2):
         sgn = 1.0 if side == 1 else -1.0
-        mirrored[S_DY] = sgn * states[side, S_DY]
-        mirrored[S_DZ] = states[side, S_DZ]
-        mirrored[S_PHI] = sgn * states[side, S_PHI]
         side_contacts(wheels[side], wpars[side], rails[side], rpars[side],
-                      sgn * y_w, z_w, sgn * phi, sgn * psi, mirrored, stride, ridge, out[side], scratch)
+                      sgn * y_w, z_w, sgn * phi, sgn * psi, sgn * states[side, S_DY], states[side, S_DZ],
+                      sgn * states[side, S_PHI], stride, ridge, out[side])
         for slot in range(2):
             out[side, slot, C_Y] *= sgn
 
@@ -559,34 +559,60 @@ def rigid_contact(wheels, wpars, rails, rpars, y_w, psi, z_start, states, stride
     return x, z, it
 
 
+#: Coarse step [wheel samples] of the flange clearance's walk down the flank.
+FLANK_STEP = 8
+
+
+@kernel_inline
+def _flank_point(k, wheel, wpar, f):
+    """Rail-local lateral coordinate and height (u, z) [m] of the trace point of wheel sample k."""
+    px, py, pz = trace_point(wpar[W_ETA0] + k * wpar[W_DETA], wpar[W_R0] + wheel[0, k], wheel[1, k], wpar[W_B],
+                             f[10], f[11], (f[0], f[1], f[2], f[3], f[4], f[5], f[6], f[7]))
+    dy = py - f[12]
+    dz = pz - f[13]
+    return f[14] * dy + f[15] * dz + f[16], -f[15] * dy + f[14] * dz + f[17]
+
+
 @kernel_jit
-def flange_clearance(wheel, wpar, rail, rpar, y_w, z_w, phi, psi, state):
+def flange_clearance(wheel, wpar, rail, rpar, y_w, z_w, phi, psi, r_dy, r_dz, r_phi):
     """Horizontal distance [m] from the wheel's flange flank to the rail's gauge face,
     measured at the height of the gauge point, in right-side form (positive: clearance;
     negative: the flank lies beyond the gauge face). NaN if the flank does not reach the
-    gauge-point height (wheel lifted)."""
-    f = _frame(wpar, rpar, y_w, z_w, phi, psi, state)
+    gauge-point height (wheel lifted). ``r_dy, r_dz, r_phi``: the rail state (``S_*``),
+    right-side form.
+
+    The flank is walked from the flange tip toward the tread for the first wheel sample
+    whose trace point lies at or above the gauge point, and the crossing interpolated
+    between it and the sample before. The walk goes ``FLANK_STEP`` samples at a time and
+    then sample by sample through the step that crossed: the flank rises steadily from
+    the tip, so this finds the same sample as a walk of single samples, in about a fifth
+    of the trace points."""
+    f = _frame(wpar, rpar, y_w, z_w, phi, psi, r_dy, r_dz, r_phi)
     n = int(wpar[W_N])
     z_g = rpar[R_ZG]
-    u_prev = 0.0
-    lz_prev = 0.0
-    e0 = wpar[W_ETA0]
-    de = wpar[W_DETA]
-    ax, ay, lx, ly, lz, cx, cy, cz = f[0], f[1], f[2], f[3], f[4], f[5], f[6], f[7]
-    for k in range(int(wpar[W_TIP]), n):
-        eta = e0 + k * de
-        px, py, pz = trace_point(eta, wpar[W_R0] + wheel[0, k], wheel[1, k], wpar[W_B], y_w, z_w,
-                                 (ax, ay, lx, ly, lz, cx, cy, cz))
-        dy = py - f[12]
-        dz = pz - f[13]
-        u = f[14] * dy + f[15] * dz + f[16]
-        zl = -f[15] * dy + f[14] * dz + f[17]
-        if zl <= z_g:
-            if k == int(wpar[W_TIP]):
-                return math.nan
-            t = (lz_prev - z_g) / (lz_prev - zl)
-            u_flank = u_prev + t * (u - u_prev)
-            return rpar[R_UG] - u_flank
-        u_prev = u
-        lz_prev = zl
+    tip = int(wpar[W_TIP])
+    if tip >= n:
+        return math.nan
+    u_lo, z_lo = _flank_point(tip, wheel, wpar, f)
+    if z_lo <= z_g:
+        return math.nan
+    lo = tip
+    while lo < n - 1:
+        hi = min(lo + FLANK_STEP, n - 1)
+        u_hi, z_hi = _flank_point(hi, wheel, wpar, f)
+        if z_hi <= z_g:
+            u_prev, lz_prev = u_lo, z_lo
+            for k in range(lo + 1, hi + 1):
+                if k == hi:
+                    u, zl = u_hi, z_hi
+                else:
+                    u, zl = _flank_point(k, wheel, wpar, f)
+                if zl <= z_g:
+                    t = (lz_prev - z_g) / (lz_prev - zl)
+                    u_flank = u_prev + t * (u - u_prev)
+                    return rpar[R_UG] - u_flank
+                u_prev = u
+                lz_prev = zl
+        lo = hi
+        u_lo, z_lo = u_hi, z_hi
     return math.nan

@@ -25,7 +25,6 @@ A run of any length therefore costs the same per simulated second.
 
 import math
 
-import numpy as np
 from solver.kernel.jit import kernel_inline, kernel_jit
 
 from solver.kernel import geometry as kg
@@ -34,7 +33,7 @@ from solver.kernel.model import (
     BODY_DOF, DOF_Y, DOF_Z, E_SLIDER, RUN_IRR_DS, RUN_IRR_S0, RUN_S0, RUN_SPEED, RUN_Z_CENTRE, T_CV, T_L, T_LS,
     T_SHIFT_BAYS,
 )
-from solver.kernel.system import _mode_sines, _offsets, accelerations, table_at
+from solver.kernel.system import _offsets, accelerations, table_at
 
 # clock array
 CK_T, CK_XW0, CK_STEP, CK_FIRST, CK_SHIFTS, CK_NAVG = 0, 1, 2, 3, 4, 5
@@ -105,6 +104,10 @@ def record_state(m, t, q, v, a, x_w0, probe, rail_probe, sk, row):
     per wheelset the nearest sleeper's vertical displacement and acceleration; per
     wheelset and side the ballast block's displacement and acceleration; per wheelset and
     side the flange clearance.
+
+    ``sk`` (shape (nw, n_max)) holds the mode sines under each wheelset that
+    :func:`~solver.kernel.system.accelerations` left there for this state (the work
+    array ``w[1]``); ``rail_probe`` and ``probe`` come from the same call.
     """
     nb, n_max, ns, off_rail, off_sl, off_b = _offsets(m)
     nw = m.ws_body.shape[0]
@@ -121,22 +124,24 @@ def record_state(m, t, q, v, a, x_w0, probe, rail_probe, sk, row):
                     row[o] = probe[j, side, slot, k]
                     o += 1
     s_car = m.run[RUN_S0] + m.run[RUN_SPEED] * t
-    L = m.trk[T_L]
     ls = m.trk[T_LS]
     cv = m.trk[T_CV]
+    oz0 = off_rail
+    oz1 = off_rail + 3 * n_max
     for j in range(nw):
-        b = m.ws_body[j]
-        xi = s_car + m.body_x[b] - x_w0
-        _mode_sines(xi, L, n_max, sk)
+        skj = sk[j]
+        # the rail's modal vertical acceleration under both wheels (each sum in ascending
+        # modes, the two in one loop)
+        acc0 = 0.0
+        acc1 = 0.0
+        for k in range(m.n_modes[0]):
+            acc0 += skj[k] * a[oz0 + k]
+            acc1 += skj[k] * a[oz1 + k]
         for side in range(2):
             for k in range(6):
                 row[o] = rail_probe[j, side, k]
                 o += 1
-            oz = off_rail + 3 * side * n_max
-            acc = 0.0
-            for k in range(m.n_modes[0]):
-                acc += sk[k] * a[oz + k]
-            row[o] = cv * acc
+            row[o] = cv * (acc0 if side == 0 else acc1)
             o += 1
     for j in range(nw):
         b = m.ws_body[j]
@@ -161,7 +166,6 @@ def record_flange(m, t, q, s_car, rail_probe, row, o):
     """The flange clearances (the last block of a raw row, from offset ``o``): always a
     point sample, being a geometric search rather than a state."""
     nw = m.ws_body.shape[0]
-    state = np.empty(3)
     run = m.run
     for j in range(nw):
         b = m.ws_body[j]
@@ -171,12 +175,10 @@ def record_flange(m, t, q, s_car, rail_probe, row, o):
             sgn = 1.0 if side == 1 else -1.0
             zi = table_at(m.irr, run[RUN_IRR_S0], run[RUN_IRR_DS], s_j, side)
             yi = table_at(m.irr, run[RUN_IRR_S0], run[RUN_IRR_DS], s_j, 2 + side)
-            state[kg.S_DY] = sgn * (rail_probe[j, side, 0] + yi)
-            state[kg.S_DZ] = rail_probe[j, side, 1] + zi
-            state[kg.S_PHI] = sgn * rail_probe[j, side, 2]
             row[o] = kg.flange_clearance(m.wheels[side], m.wpars[side], m.rails[side], m.rpars[side],
                                          sgn * q[ob + DOF_Y], m.run[RUN_Z_CENTRE] + q[ob + DOF_Z],
-                                         sgn * q[ob + 2], sgn * q[ob + 4], state)
+                                         sgn * q[ob + 2], sgn * q[ob + 4], sgn * (rail_probe[j, side, 0] + yi),
+                                         rail_probe[j, side, 1] + zi, sgn * rail_probe[j, side, 2])
             o += 1
 
 

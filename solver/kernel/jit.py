@@ -9,6 +9,16 @@ Every kernel function is compiled with the same options, so that the on-disk cac
   state (``integrator.advance``), so no result of a run that finishes changes.
 * ``no_cfunc_wrapper=True``: no C-callable wrapper is generated (the kernel never hands
   its functions to C).
+* ``_nrt=False``: no Numba runtime (reference counting). The kernel allocates nothing:
+  every scratch array is allocated once per run by the caller
+  (``solver.assemble.work_arrays``, ``contact_probe``) and passed in. With the runtime
+  on, every array argument and every view (``probe[j]``, ``out[side, slot]``) carried
+  an atomic increment and decrement that LLVM could not always remove: 10 % of the time
+  step went to ``NRT_incref``/``NRT_decref``. An allocation (``np.empty``) inside a
+  kernel function now fails to compile, which keeps it that way. The one exception is
+  :func:`kernel_blas`, for the two matrix products of the track (``np.dot`` into a given
+  output array allocates nothing, but Numba's implementation of it needs the runtime):
+  small functions of their own, so that only their three array arguments are counted.
 
 Why two decorators: Numba compiles every jitted function it meets as a library of its
 own (with a Python wrapper; for a function of the Model tuple that wrapper unboxes its 25
@@ -28,12 +38,18 @@ mode sines) and :func:`kernel_jit` for the rest; measured with
 
 from numba import njit
 
-_OPTIONS = dict(cache=True, error_model="numpy", no_cfunc_wrapper=True)
+_OPTIONS = dict(cache=True, error_model="numpy", no_cfunc_wrapper=True, _nrt=False)
 
 
 def kernel_jit(fn):
     """``njit`` with the kernel's options: compiled (and cached) as a function of its own."""
     return njit(**_OPTIONS)(fn)
+
+
+def kernel_blas(fn):
+    """As :func:`kernel_jit` with the Numba runtime on, for a small function around
+    ``np.dot`` (BLAS), whose Numba implementation needs the runtime."""
+    return njit(**dict(_OPTIONS, _nrt=True))(fn)
 
 
 def kernel_inline(fn):

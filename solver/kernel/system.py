@@ -29,7 +29,7 @@ forces times the mode shape at their positions.
 import math
 
 import numpy as np
-from solver.kernel.jit import kernel_inline, kernel_jit
+from solver.kernel.jit import kernel_blas, kernel_inline, kernel_jit
 
 from solver.kernel import elements as kel
 from solver.kernel import geometry as kg
@@ -314,37 +314,96 @@ def _mode_sines(xi, L, n, out):
 
 
 @kernel_inline
-def _modal_sum(q, v, o, sk, n):
-    d = 0.0
-    vel = 0.0
+def _mode_sines_pair(xa, xb, L, n, out_a, out_b):
+    """:func:`_mode_sines` of two points at once: the same operations on each, the two
+    recurrences interleaved so that their latencies overlap (results bit for bit those of
+    two separate calls)."""
+    tha = math.pi * xa / L
+    thb = math.pi * xb / L
+    sa = math.sin(tha)
+    sb = math.sin(thb)
+    ca = 2.0 * math.cos(tha)
+    cb = 2.0 * math.cos(thb)
+    sma = 0.0
+    smb = 0.0
     for k in range(n):
-        d += sk[k] * q[o + k]
-        vel += sk[k] * v[o + k]
-    return d, vel
+        out_a[k] = sa
+        out_b[k] = sb
+        na = ca * sa - sma
+        nb = cb * sb - smb
+        sma = sa
+        smb = sb
+        sa = na
+        sb = nb
 
 
 @kernel_inline
-def rail_at(m, q, v, off_rail, n_max, sk, side):
-    """Modal displacements and velocities (z, y, torsion; then their rates) of one rail at
-    the point whose mode sines are ``sk`` (mass-normalised modes: sums scaled by c_v, c_t).
-    One function for the three fields keeps Numba to a single specialisation."""
+def wheelset_sines(m, s_car, x_w0, sk):
+    """Mode sines of the rail window under every wheelset (``sk[j, k]``, shape (nw, n_max)).
+
+    :func:`accelerations` fills them once per evaluation; the contact forces and
+    ``integrator.record_state`` read them."""
+    n_max = m.sines.shape[0]
+    L = m.trk[T_L]
+    nw = m.ws_body.shape[0]
+    for j in range(0, nw - 1, 2):
+        xa = s_car + m.body_x[m.ws_body[j]] - x_w0
+        xb = s_car + m.body_x[m.ws_body[j + 1]] - x_w0
+        _mode_sines_pair(xa, xb, L, n_max, sk[j], sk[j + 1])
+    if nw % 2 == 1:
+        _mode_sines(s_car + m.body_x[m.ws_body[nw - 1]] - x_w0, L, n_max, sk[nw - 1])
+
+
+@kernel_inline
+def rails_at(m, q, v, off_rail, n_max, sk):
+    """Modal displacements and velocities of both rails at the point whose mode sines are
+    ``sk`` (mass-normalised modes: sums scaled by c_v, c_t): per side (left, right) z, y,
+    torsion, then their rates.
+
+    Each of the twelve sums runs over its modes in ascending order, as a sum of its own
+    would; they share one loop so that their additions overlap."""
     cv = m.trk[T_CV]
     ct = m.trk[T_CT]
-    o = off_rail + 3 * side * n_max
-    zd, zv = _modal_sum(q, v, o, sk, m.n_modes[FIELD_Z])
-    yd, yv = _modal_sum(q, v, o + n_max, sk, m.n_modes[FIELD_Y])
-    td, tv = _modal_sum(q, v, o + 2 * n_max, sk, m.n_modes[FIELD_T])
-    return cv * zd, cv * yd, ct * td, cv * zv, cv * yv, ct * tv
+    nz = m.n_modes[FIELD_Z]
+    ny = m.n_modes[FIELD_Y]
+    nt = m.n_modes[FIELD_T]
+    oz0 = off_rail
+    oy0 = off_rail + n_max
+    ot0 = off_rail + 2 * n_max
+    oz1 = off_rail + 3 * n_max
+    oy1 = off_rail + 4 * n_max
+    ot1 = off_rail + 5 * n_max
+    zd0 = zv0 = yd0 = yv0 = td0 = tv0 = 0.0
+    zd1 = zv1 = yd1 = yv1 = td1 = tv1 = 0.0
+    for k in range(n_max):
+        s = sk[k]
+        if k < nz:
+            zd0 += s * q[oz0 + k]
+            zv0 += s * v[oz0 + k]
+            zd1 += s * q[oz1 + k]
+            zv1 += s * v[oz1 + k]
+        if k < ny:
+            yd0 += s * q[oy0 + k]
+            yv0 += s * v[oy0 + k]
+            yd1 += s * q[oy1 + k]
+            yv1 += s * v[oy1 + k]
+        if k < nt:
+            td0 += s * q[ot0 + k]
+            tv0 += s * v[ot0 + k]
+            td1 += s * q[ot1 + k]
+            tv1 += s * v[ot1 + k]
+    return (cv * zd0, cv * yd0, ct * td0, cv * zv0, cv * yv0, ct * tv0,
+            cv * zd1, cv * yd1, ct * td1, cv * zv1, cv * yv1, ct * tv1)
 
 
 @kernel_jit
-def _contact_forces(m, q, v, x_w0, s_car, frames, sk, rail_states, rail_rates, acc, probe, geo_out, rail_probe):
-    """Wheel/rail forces of every wheelset on the wheelsets and, as modal forces, on the rails."""
+def _contact_forces(m, q, v, x_w0, s_car, frames, sk_all, rail_states, rail_rates, acc, probe, geo_out, rail_probe):
+    """Wheel/rail forces of every wheelset on the wheelsets and, as modal forces, on the
+    rails. ``sk_all`` holds the mode sines under each wheelset (:func:`wheelset_sines`)."""
     run = m.run
     speed = run[RUN_SPEED]
     nb, n_max, ns, off_rail, off_sl, off_b = _offsets(m)
     trk = m.trk
-    L = trk[T_L]
     cv = trk[T_CV]
     ct = trk[T_CT]
     r0 = 0.5 * (m.wpars[0, kg.W_R0] + m.wpars[1, kg.W_R0])
@@ -353,10 +412,11 @@ def _contact_forces(m, q, v, x_w0, s_car, frames, sk, rail_states, rail_rates, a
         b = m.ws_body[j]
         o = BODY_DOF * b
         s_j = s_car + m.body_x[b]
-        xi = s_j - x_w0
-        _mode_sines(xi, L, n_max, sk)
+        sk = sk_all[j]
+        rail = rails_at(m, q, v, off_rail, n_max, sk)
         for side in range(2):
-            zr, yr, tr, zr_d, yr_d, tr_d = rail_at(m, q, v, off_rail, n_max, sk, side)
+            zr, yr, tr = rail[6 * side], rail[6 * side + 1], rail[6 * side + 2]
+            zr_d, yr_d, tr_d = rail[6 * side + 3], rail[6 * side + 4], rail[6 * side + 5]
             zi = table_at(m.irr, run[RUN_IRR_S0], run[RUN_IRR_DS], s_j, side)
             yi = table_at(m.irr, run[RUN_IRR_S0], run[RUN_IRR_DS], s_j, 2 + side)
             zi_s = table_at(m.irr, run[RUN_IRR_S0], run[RUN_IRR_DS], s_j, 4 + side)
@@ -419,6 +479,18 @@ def _contact_forces(m, q, v, x_w0, s_car, frames, sk, rail_states, rail_rates, a
 
 
 
+@kernel_blas
+def _modes_to_sleepers(sines, qmat, nf, vals):
+    """vals = sines[:nf].T @ qmat[:nf]: the pad combinations at the sleepers (BLAS)."""
+    np.dot(sines[:nf].T, qmat[:nf], vals)
+
+
+@kernel_blas
+def _sleepers_to_modes(sines, fmat, nf, modal):
+    """modal[:nf] = sines[:nf] @ fmat: the modal forces of the rail seat forces (BLAS)."""
+    np.dot(sines[:nf], fmat, modal[:nf])
+
+
 @kernel_jit
 def _track_forces(m, q, v, acc, qmat, vals, fmat, modal):
     """Pad, sleeper, ballast and subgrade forces, and the rail modal equations."""
@@ -460,7 +532,7 @@ def _track_forces(m, q, v, acc, qmat, vals, fmat, modal):
         if t >= 0:
             for c in range(6):
                 qmat[t, c] += qmat[k, c]
-    np.dot(m.sines[:nf].T, qmat[:nf], vals)
+    _modes_to_sleepers(m.sines, qmat, nf, vals)
     kb, cb, kw, cw, kf, cf = trk[T_KB], trk[T_CB], trk[T_KW], trk[T_CW], trk[T_KF], trk[T_CF]
     b2 = pb * pb
     for i in range(ns):
@@ -511,7 +583,7 @@ def _track_forces(m, q, v, acc, qmat, vals, fmat, modal):
                 fblock -= kw * (zb - zn) + cw * (zbd - znd)
             acc[ob_] += fblock
         acc[os_ + 1] -= trk[T_KBH] * ys + trk[T_CBH] * ysd
-    np.dot(m.sines[:nf], fmat, modal[:nf])
+    _sleepers_to_modes(m.sines, fmat, nf, modal)
     for k in range(nf, n_max):
         t = 2 * ns - k - 2
         for c in range(6):
@@ -585,6 +657,7 @@ def accelerations(m, t, q, v, e, x_w0, acc, edot, w, probe, geo_out, rail_probe)
         acc[o + DOF_YAW] -= m.body_mass[b, 4] * v2 * frames[b, LN_DKAPPA]
     _elements(m, q, v, e, frames, acc, edot, speed)
 
+    wheelset_sines(m, s_car, x_w0, sk)
     _contact_forces(m, q, v, x_w0, s_car, frames, sk, rail_states, rail_rates, acc, probe, geo_out, rail_probe)
     _track_forces(m, q, v, acc, qmat, vals, fmat, modal)
 
