@@ -169,6 +169,21 @@ def _shift_matrix(n_max, L, ls):
     return (cos_integral(a * (j - k), -phase) - cos_integral(a * (j + k), phase)) / L
 
 
+def _half_sines(sines):
+    """The mode sines at the first half of the sleepers (the middle one of an odd count
+    included), odd modes (k = 1, 3, ...) and even modes (k = 2, 4, ...) apart, for the
+    modes below nf = min(n_max, ns) (``system._track_forces``). An even mode is
+    antisymmetric about the window centre, so it is exactly zero at a middle sleeper."""
+    n_max, ns = sines.shape
+    nf = min(n_max, ns)
+    nhc = (ns + 1) // 2
+    odd = np.ascontiguousarray(sines[0:nf:2, :nhc])
+    even = np.array(sines[1:nf:2, :nhc])
+    if ns % 2 == 1:
+        even[:, nhc - 1] = 0.0
+    return odd, np.ascontiguousarray(even)
+
+
 def default_rail_modes(n_sleepers: int) -> tuple[int, int, int]:
     """Vertical, lateral and torsional mode counts for a window of ``n_sleepers`` bays.
 
@@ -343,10 +358,11 @@ def assemble(scenario, base_dir=None) -> Assembly:
     run[RUN_IRR_S0], run[RUN_IRR_DS] = irr_s0, irr_ds
     run[RUN_LINE_S0], run[RUN_LINE_DS] = line_s0, line_ds
     run[RUN_Z_CENTRE], run[RUN_RIDGE] = geo.z_centre, geo.ridge
+    sines_odd, sines_even = _half_sines(sines)
     model = Model(
         body_mass=body_mass, body_x=body_x, body_spin=body_spin, ws_body=ws_body,
         elem_i=elem_i, elem_p=elem_p, fv=fv, fv_off=fv_off, e_kind=e_kind,
-        trk=trk, n_modes=n_modes, sines=sines, omega2=omega2, shift=np.ascontiguousarray(shift),
+        trk=trk, n_modes=n_modes, sines=sines, sines_odd=sines_odd, sines_even=sines_even, omega2=omega2, shift=np.ascontiguousarray(shift),
         wheels=geo.wheels, wpars=geo.wpars, rails=geo.rails, rpars=geo.rpars, stride=geo.stride,
         normal_law=normal, creep_law=CREEP_LAWS[wrs.creep_law], mat=mat,
         kalker=kalker_table(nu), hertz=hertz_table(), creep_par=cpar,
@@ -480,6 +496,10 @@ def work_arrays(model: Model):
         np.zeros((n_max, 6)),  # modal forces
         np.zeros((2, 3)),  # rail states under a wheelset
         np.zeros((2, 3)),  # their rates
+        np.zeros((model.sines_odd.shape[0], 6)),  # rows of the odd modes (M = 1, 3, ...) of the modal combinations, then forces
+        np.zeros((model.sines_even.shape[0], 6)),  # rows of the even modes (M = 2, 4, ...)
+        np.zeros((model.sines_odd.shape[1], 6)),  # sums of mirrored sleepers (first half)
+        np.zeros((model.sines_odd.shape[1], 6)),  # their differences
     )
 
 

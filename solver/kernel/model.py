@@ -97,6 +97,8 @@ Model = namedtuple(
         "trk",  # (T_NPAR,)
         "n_modes",  # (3,) int: vertical, lateral, torsion mode counts
         "sines",  # (n_max, ns) sin(k pi x_i / L) at the sleepers
+        "sines_odd",  # (ceil(nf/2), ceil(ns/2)) rows k = 1, 3, ... (< nf = min(n_max, ns)), sleepers i < ceil(ns/2)
+        "sines_even",  # (floor(nf/2), ceil(ns/2)) rows k = 2, 4, ...; the middle sleeper (odd ns) exactly 0
         "omega2",  # (3, n_max) modal stiffness per unit modal mass: vertical, lateral, torsion
         "shift",  # (n_max, n_max) modal projection for a window shift by T_SHIFT_BAYS bays
         # wheel/rail

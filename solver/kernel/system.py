@@ -480,20 +480,23 @@ def _contact_forces(m, q, v, x_w0, s_car, frames, sk_all, rail_states, rail_rate
 
 
 @kernel_blas
-def _modes_to_sleepers(sines, qmat, nf, vals):
-    """vals = sines[:nf].T @ qmat[:nf]: the pad combinations at the sleepers (BLAS)."""
-    np.dot(sines[:nf].T, qmat[:nf], vals)
+def _dot_tn(a, b, out):
+    """out = a.T @ b (BLAS)."""
+    np.dot(a.T, b, out)
 
 
 @kernel_blas
-def _sleepers_to_modes(sines, fmat, nf, modal):
-    """modal[:nf] = sines[:nf] @ fmat: the modal forces of the rail seat forces (BLAS)."""
-    np.dot(sines[:nf], fmat, modal[:nf])
+def _dot_nn(a, b, out):
+    """out = a @ b (BLAS)."""
+    np.dot(a, b, out)
 
 
 @kernel_jit
-def _track_forces(m, q, v, acc, qmat, vals, fmat, modal):
-    """Pad, sleeper, ballast and subgrade forces, and the rail modal equations."""
+def _track_forces(m, q, v, acc, qmat, vals, fmat, modal, q_mo, q_me, h_sum, h_diff):
+    """Pad, sleeper, ballast and subgrade forces, and the rail modal equations.
+
+    ``qmat, vals, fmat, modal, q_mo, q_me, h_sum, h_diff``: work arrays
+    (``solver.assemble.work_arrays``)."""
     nb, n_max, ns, off_rail, off_sl, off_b = _offsets(m)
     trk = m.trk
     cv = trk[T_CV]
@@ -532,7 +535,30 @@ def _track_forces(m, q, v, acc, qmat, vals, fmat, modal):
         if t >= 0:
             for c in range(6):
                 qmat[t, c] += qmat[k, c]
-    _modes_to_sleepers(m.sines, qmat, nf, vals)
+    # The window is symmetric: sin(M pi (1 - x/L)) = -(-1)^M sin(M pi x/L), so sleeper
+    # ns-1-i sees the odd modes (M = 1, 3, ...) as sleeper i does and the even ones with
+    # the opposite sign. Both products then run over half the sleepers, odd and even
+    # modes apart (Model.sines_odd / sines_even: rows M = 1, 3, ... and 2, 4, ...): half
+    # the arithmetic of the full products.
+    ke = (nf + 1) // 2
+    ko = nf // 2
+    nh = ns // 2
+    for r in range(ke):
+        for c in range(6):
+            q_mo[r, c] = qmat[2 * r, c]
+    for r in range(ko):
+        for c in range(6):
+            q_me[r, c] = qmat[2 * r + 1, c]
+    _dot_tn(m.sines_odd, q_mo, h_sum)
+    _dot_tn(m.sines_even, q_me, h_diff)
+    for i in range(nh):
+        j = ns - 1 - i
+        for c in range(6):
+            vals[i, c] = h_sum[i, c] + h_diff[i, c]
+            vals[j, c] = h_sum[i, c] - h_diff[i, c]
+    if ns % 2 == 1:
+        for c in range(6):
+            vals[nh, c] = h_sum[nh, c] + h_diff[nh, c]
     kb, cb, kw, cw, kf, cf = trk[T_KB], trk[T_CB], trk[T_KW], trk[T_CW], trk[T_KF], trk[T_CF]
     b2 = pb * pb
     for i in range(ns):
@@ -583,7 +609,23 @@ def _track_forces(m, q, v, acc, qmat, vals, fmat, modal):
                 fblock -= kw * (zb - zn) + cw * (zbd - znd)
             acc[ob_] += fblock
         acc[os_ + 1] -= trk[T_KBH] * ys + trk[T_CBH] * ysd
-    _sleepers_to_modes(m.sines, fmat, nf, modal)
+    for i in range(nh):
+        j = ns - 1 - i
+        for c in range(6):
+            h_sum[i, c] = fmat[i, c] + fmat[j, c]
+            h_diff[i, c] = fmat[i, c] - fmat[j, c]
+    if ns % 2 == 1:
+        for c in range(6):
+            h_sum[nh, c] = fmat[nh, c]
+            h_diff[nh, c] = 0.0
+    _dot_nn(m.sines_odd, h_sum, q_mo)
+    _dot_nn(m.sines_even, h_diff, q_me)
+    for r in range(ke):
+        for c in range(6):
+            modal[2 * r, c] = q_mo[r, c]
+    for r in range(ko):
+        for c in range(6):
+            modal[2 * r + 1, c] = q_me[r, c]
     for k in range(nf, n_max):
         t = 2 * ns - k - 2
         for c in range(6):
@@ -630,7 +672,7 @@ def accelerations(m, t, q, v, e, x_w0, acc, edot, w, probe, geo_out, rail_probe)
         Output: rail lateral, vertical displacement and torsion under each wheel (the
         vibration, without the irregularity), and their rates.
     """
-    frames, sk, qmat, vals, fmat, modal, rail_states, rail_rates = w
+    frames, sk, qmat, vals, fmat, modal, rail_states, rail_rates, q_mo, q_me, h_sum, h_diff = w
     run = m.run
     speed = run[RUN_SPEED]
     g = run[RUN_G]
@@ -659,7 +701,7 @@ def accelerations(m, t, q, v, e, x_w0, acc, edot, w, probe, geo_out, rail_probe)
 
     wheelset_sines(m, s_car, x_w0, sk)
     _contact_forces(m, q, v, x_w0, s_car, frames, sk, rail_states, rail_rates, acc, probe, geo_out, rail_probe)
-    _track_forces(m, q, v, acc, qmat, vals, fmat, modal)
+    _track_forces(m, q, v, acc, qmat, vals, fmat, modal, q_mo, q_me, h_sum, h_diff)
 
     # ---- divide by the masses
     for b in range(nb):
