@@ -3,13 +3,16 @@
 Runs ``examples/scenarios/paper_cosine_vertical.toml`` (speed-up passenger car, CHN60
 ballasted track, 160 km/h) and prints JSON:
 
-    {"realtime_factor": ..., "realtime_factor_with_setup": ..., "dof": ..., "dt": ...,
+    {"realtime_factor": ..., "realtime_factor_cpu": ..., "realtime_factor_with_setup": ...,
+     "dof": ..., "dt": ...,
      "rail_modes": [vertical, lateral, torsion], "sleepers": ..., "first_run_compile_s": ...,
      "first_run_compile_cpu_s": ..., "cached_start_s": ..., "cached_start_cpu_s": ...,
      "load_average_1min": ...}
 
 ``realtime_factor`` counts the time loop only (what grows with the run length);
-``realtime_factor_with_setup`` adds assembly and the static equilibrium. The compile
+``realtime_factor_cpu`` the same per CPU second of this process (user + system, every
+thread), which other processes on a shared machine disturb much less than the wall
+time; ``realtime_factor_with_setup`` adds assembly and the static equilibrium. The compile
 times are measured in fresh subprocesses with an empty and then a warm Numba cache:
 ``*_s`` is the wall time inside the subprocess (imports, assembly, static equilibrium, the
 compile or cache load, 0.01 s of simulation), ``*_cpu_s`` the user + system CPU time of the
@@ -73,13 +76,14 @@ def main():
     base["run"]["duration"] = args.seconds
     chunks = []
     t0 = time.perf_counter()
-    results = simulate(base, progress=lambda frac, sim: chunks.append((time.perf_counter(), sim)))
+    results = simulate(base, progress=lambda frac, sim: chunks.append((time.perf_counter(), sim, time.process_time())))
     wall = time.perf_counter() - t0
     # Loop-only rate: from the first chunk boundary to the last.
-    (t_first, s_first), (t_last, s_last) = chunks[0], chunks[-1]
+    (t_first, s_first, c_first), (t_last, s_last, c_last) = chunks[0], chunks[-1]
     meta = results.metadata
     out = {
         "realtime_factor": (s_last - s_first) / (t_last - t_first),
+        "realtime_factor_cpu": (s_last - s_first) / (c_last - c_first),
         "realtime_factor_with_setup": meta["simulated_s"] / wall,
         "dof": meta["dof"],
         "dt": meta["dt"],
