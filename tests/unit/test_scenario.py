@@ -126,6 +126,20 @@ def test_examples_exist():
             "paper_cosine_alignment.toml", "paper_random_vertical_us6.toml"} <= names
 
 
+def test_the_c62_tread_variant_changes_only_the_wheel_profile():
+    """paper_c62_loaded_wheelA.toml is the tread test of docs/engine.md ("Is it the
+    tread?"): the loaded C62 scenario with only the wheel profile changed, so that any
+    difference in the results is the tread's."""
+    base = load_scenario(EXAMPLES / "paper_c62_loaded.toml").model_dump()
+    variant = load_scenario(EXAMPLES / "paper_c62_loaded_wheelA.toml").model_dump()
+    assert (base["wheel_rail"]["wheel"], variant["wheel_rail"]["wheel"]) == ("LMA", "EN15302_A")
+    for doc in (base, variant):
+        doc["wheel_rail"].pop("wheel")
+        doc.pop("title")
+        doc.pop("description")
+    assert variant == base
+
+
 @pytest.mark.parametrize("path", EXAMPLE_FILES, ids=lambda p: p.stem)
 def test_every_example_loads(path):
     scn = load_scenario(path)
