@@ -170,9 +170,7 @@ def _newton(asm, work, q, v, e, x_w0, u, ws_cols, max_iter, tol, stage):
             diag = np.abs(np.diag(jac))
             scale = 1.0 / np.maximum(diag, 1e-9 * diag.max())
         else:
-            u.track_rates.apply(q, v)
-            accelerations(m, 0.0, q, v, e, x_w0, acc, edot, w, probe, geo_out, rail_probe)
-            res0 = u.residual(acc, edot)
+            res0 = accepted  # the last trial's residual: acc and edot are of the current state
         step = lu_solve(lu, -res0, check_finite=False)
         if not np.all(np.isfinite(step)):
             break
@@ -198,6 +196,7 @@ def _newton(asm, work, q, v, e, x_w0, u, ws_cols, max_iter, tol, stage):
                 f"static equilibrium ({stage}): no Newton step at iteration {it + 1} keeps every wheel on "
                 f"its rail without a growing residual; the start position may have no steady state at this "
                 f"speed (start the run where the line is not curved)")
+        accepted = u.residual(acc, edot)
         size = float(np.abs(step).max())
         if chord:
             # A chord step converges linearly at the rate rho, so the error left is about
@@ -597,7 +596,7 @@ def simulate(scenario, *, progress=None, cancel=None, on_chunk=None, channels=No
     # ki.record at t = 0, through its two compiled parts (see its docstring)
     o_flange = ki.record_state(m, 0.0, state.q, state.v, state.a, state.clock[ki.CK_XW0], probe, rail_probe, w[1],
                                row0[0])
-    ki.record_flange(m, 0.0, state.q, m.run[RUN_S0] + m.run[ki.RUN_SPEED] * 0.0, rail_probe, row0[0], o_flange)
+    ki.record_flange(m, 0.0, state.q, m.run[RUN_S0], rail_probe, row0[0], o_flange)  # the car at s0 at t = 0
     n_steps_total = int(round(asm.duration / asm.dt))
     per_chunk = asm.chunk_steps
     rec = np.zeros((per_chunk // asm.output_every + 1, n_raw))
