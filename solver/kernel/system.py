@@ -210,7 +210,7 @@ def _elements(m, q, v, e, frames, acc, edot, speed):
                                           dx, dy, dz, dvx, dvy, dvz, acc)
         else:
             axis = int(p[EP_P0])
-            d = dx if axis == 0 else (dy if axis == 1 else dz)
+            d = _along(axis, dx, dy, dz)
             f = 0.0
             if typ == EL_BUMP:
                 clear = p[EP_P0 + 1]
@@ -229,6 +229,12 @@ def _elements(m, q, v, e, frames, acc, edot, speed):
             fx, fy, fz = _on_axis(axis, f)
         _apply(acc, oa, sa, p[EP_AX], p[EP_AY], p[EP_AZ], fx, fy, fz)
         _apply(acc, ob, sb, p[EP_BX], p[EP_BY], p[EP_BZ], -fx, -fy, -fz)
+
+
+@kernel_inline
+def _along(axis, x, y, z):
+    """The component of (x, y, z) along element axis 0 (x), 1 (y) or 2 (z)."""
+    return x if axis == 0 else (y if axis == 1 else z)
 
 
 @kernel_jit
@@ -253,19 +259,19 @@ def _freight_element(typ, p, q, v, e, edot, j, oa, ob, dth, dth_d, dx, dy, dz, d
     if typ == EL_FRICTION or typ == EL_STICK_FRICTION:
         a1, a2 = kel.slide_axes(int(p[EP_P0]))
         na = int(p[EP_P0 + 1])
-        dn = dx if na == 0 else (dy if na == 1 else dz)
+        dn = _along(na, dx, dy, dz)
         n = kel.normal_load(p[EP_P0 + 2], p[EP_P0 + 3], dn)
         if typ == EL_FRICTION:
-            v1 = dvx if a1 == 0 else (dvy if a1 == 1 else dvz)
+            v1 = _along(a1, dvx, dvy, dvz)
             v2 = 0.0
             if a2 >= 0:
-                v2 = dvx if a2 == 0 else (dvy if a2 == 1 else dvz)
+                v2 = _along(a2, dvx, dvy, dvz)
             f1, f2 = kel.friction_2d(v1, v2, n, p[EP_P0 + 4], p[EP_P0 + 5])
         else:
-            s1 = (dx if a1 == 0 else (dy if a1 == 1 else dz)) - e[j]
+            s1 = _along(a1, dx, dy, dz) - e[j]
             s2 = 0.0
             if a2 >= 0:
-                s2 = (dx if a2 == 0 else (dy if a2 == 1 else dz)) - e[j + 1]
+                s2 = _along(a2, dx, dy, dz) - e[j + 1]
             f1, f2, dz1, dz2 = kel.elastoplastic_2d(s1, s2, n, p[EP_P0 + 4], p[EP_P0 + 5])
             edot[j] = dz1
             edot[j + 1] = dz2
@@ -276,8 +282,8 @@ def _freight_element(typ, p, q, v, e, edot, j, oa, ob, dth, dth_d, dx, dy, dz, d
             fz = f2
     elif typ == EL_STOP:
         axis = int(p[EP_P0])
-        d = dx if axis == 0 else (dy if axis == 1 else dz)
-        dv = dvx if axis == 0 else (dvy if axis == 1 else dvz)
+        d = _along(axis, dx, dy, dz)
+        dv = _along(axis, dvx, dvy, dvz)
         f = kel.stop_force(d, dv, p[EP_P0 + 1], p[EP_P0 + 2], p[EP_P0 + 3], p[EP_P0 + 4])
         fx, fy, fz = _on_axis(axis, f)
     else:
