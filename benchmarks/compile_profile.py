@@ -13,6 +13,8 @@ Numba's compiles; per function ``exclusive_cpu_s`` is its own compile (type infe
 lowering, LLVM of its library, cache write), without the callees it compiled on the way,
 and ``llvm_cpu_s`` the part of it under Numba's LLVM lock (optimising and generating the
 machine code of its library, which holds a linked copy of every callee not inlined).
+The probe compiles in one process (``VTCD_PARALLEL_COMPILE=0``), so that every function is
+listed; ``benchmarks/realtime.py`` times the cold start as a run does it, on two processes.
 The CPU times of one run move by about 10 % with the machine (docs/engine.md): compare two
 kernels by alternating or simultaneous runs.
 
@@ -82,7 +84,9 @@ def main():
     args = parser.parse_args()
     load = os.getloadavg()[0]
     with tempfile.TemporaryDirectory() as cache:
-        env = dict(os.environ, NUMBA_CACHE_DIR=cache)
+        # one process: a child of the parallel cold start (solver.compilation) would compile
+        # half of the functions where this listener cannot see them
+        env = dict(os.environ, NUMBA_CACHE_DIR=cache, VTCD_PARALLEL_COMPILE="0")
         before = resource.getrusage(resource.RUSAGE_CHILDREN)
         out = subprocess.run([sys.executable, "-c", _PROBE, args.scenario], capture_output=True, text=True, env=env,
                              check=True, timeout=900)

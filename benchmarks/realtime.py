@@ -7,7 +7,8 @@ ballasted track, 160 km/h) and prints JSON:
      "dof": ..., "dt": ...,
      "rail_modes": [vertical, lateral, torsion], "sleepers": ..., "first_run_compile_s": ...,
      "first_run_compile_cpu_s": ..., "cached_start_s": ..., "cached_start_cpu_s": ...,
-     "first_run_jit_s": ..., "first_run_jit_cpu_s": ..., "load_average_1min": ...}
+     "first_run_jit_s": ..., "first_run_jit_cpu_s": ..., "first_run_parallel_compile": ...,
+     "load_average_1min": ...}
 
 ``realtime_factor`` counts the time loop only (what grows with the run length);
 ``realtime_factor_cpu`` the same per CPU second of this process (user + system, every
@@ -17,7 +18,10 @@ times are measured in fresh subprocesses with an empty and then a warm Numba cac
 ``*_s`` is the wall time inside the subprocess (imports, assembly, static equilibrium, the
 compile or cache load, 0.01 s of simulation), ``*_cpu_s`` the user + system CPU time of the
 whole subprocess (interpreter start included). ``first_run_jit_s`` is the compile alone:
-the cold start less the cached start, which does everything else the cold one does. On a shared machine the wall time grows
+the cold start less the cached start, which does everything else the cold one does.
+``first_run_parallel_compile`` says whether the cold start compiled on two processes
+(``solver.compilation``; ``VTCD_PARALLEL_COMPILE=0`` in the environment measures the
+one-process compile, and the CPU time counts both processes). On a shared machine the wall time grows
 with the load (printed as ``load_average_1min``, sampled before the cold start) and the
 CPU time much less, so compare CPU times between runs.
 
@@ -38,27 +42,31 @@ ROOT = Path(__file__).resolve().parent.parent
 SCENARIO = ROOT / "examples" / "scenarios" / "paper_cosine_vertical.toml"
 
 _PROBE = """
-import time, sys
+import json, time, sys
 t0 = time.perf_counter()
+from solver.compilation import compile_kernel
 from solver.run import simulate
 from solver.scenario import load_scenario
+info = compile_kernel()  # what simulate does first (here to report whether it used a child)
 d = load_scenario(sys.argv[1]).model_dump()
 d["run"]["distance"] = None
 d["run"]["duration"] = 0.01
 simulate(d)
-print(time.perf_counter() - t0)
+print(json.dumps([time.perf_counter() - t0, info["parallel"]]))
 """
 
 
 def _start_time(cache_dir):
-    """(wall, cpu) seconds of one start-up probe in a fresh interpreter."""
+    """(wall, cpu) seconds of one start-up probe in a fresh interpreter, and whether its
+    compile used a second process (solver.compilation)."""
     env = dict(os.environ, NUMBA_CACHE_DIR=cache_dir)
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     out = subprocess.run([sys.executable, "-c", _PROBE, str(SCENARIO)], capture_output=True, text=True, env=env,
                          check=True, timeout=600)
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
     cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
-    return float(out.stdout.strip().splitlines()[-1]), cpu
+    wall, parallel = json.loads(out.stdout.strip().splitlines()[-1])
+    return wall, cpu, parallel
 
 
 def main():
@@ -98,8 +106,9 @@ def main():
     if not args.skip_compile:
         out["load_average_1min"] = os.getloadavg()[0]
         with tempfile.TemporaryDirectory() as cache:
-            out["first_run_compile_s"], out["first_run_compile_cpu_s"] = _start_time(cache)
-            out["cached_start_s"], out["cached_start_cpu_s"] = _start_time(cache)
+            out["first_run_compile_s"], out["first_run_compile_cpu_s"], parallel = _start_time(cache)
+            out["cached_start_s"], out["cached_start_cpu_s"], _ = _start_time(cache)
+        out["first_run_parallel_compile"] = parallel
         # The JIT compile alone: the cold start less what a start with a warm cache does
         # too (imports, assembly, the static equilibrium, loading the kernels, the run).
         out["first_run_jit_s"] = out["first_run_compile_s"] - out["cached_start_s"]

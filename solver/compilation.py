@@ -1,0 +1,191 @@
+"""The kernel's compiled signatures, and a cold compile spread over two processes.
+
+Every kernel function is compiled for exactly one signature in a run (the types of the
+Model and of the arrays the set-up allocates do not depend on the scenario; docs/engine.md,
+branch perf3). :data:`SIGNATURES` declares them, so that a function can be compiled before
+any scenario is assembled, and ``tests/unit/test_compilation.py`` checks that the declared
+types are the ones a run really passes (a mismatch would only cost a second compile,
+never a wrong result).
+
+Why two processes: Numba compiles on one core, and a cold start (empty cache) of the
+engine is about 35 s of compile on the development machine, against the issue's goal of
+30 s. The functions below the time loop fall into two groups that share almost no code,
+each roughly half of the compile: the contact chain (the trace-curve contact search, the
+Hertz and creep forces of a wheelset) and the rest (track, suspension elements, window
+shift, output rows). :func:`compile_kernel` compiles the second group here while a child
+process compiles the first into Numba's on-disk cache; then it compiles the time loop,
+which loads the first group from that cache instead of compiling it. The machine code is
+the same as that of a serial compile (the same functions, options and signatures; only
+the process that compiled them differs), so results do not change.
+"""
+
+import os
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numba
+from numba import types
+from numba.core.types import FunctionType
+
+from solver.kernel import creep, geometry, integrator, system
+from solver.kernel.model import Model
+
+F8, I8, BOOL = types.float64, types.int64, types.boolean
+A1, A2, A3, A4 = (types.Array(F8, n, "C") for n in (1, 2, 3, 4))
+I1, I2 = types.Array(I8, 1, "C"), types.Array(I8, 2, "C")
+
+#: Numba type of each Model field (solver.kernel.model.Model; the shapes are documented there).
+MODEL_FIELD_TYPES = dict(
+    body_mass=A2, body_x=A1, body_spin=I1, ws_body=I1, elem_i=I2, elem_p=A2, fv=A2, fv_off=I1, e_kind=I1,
+    freight_element=FunctionType(system.FREIGHT_ELEMENT_SIGNATURE),
+    trk=A1, n_modes=I1, sines=A2, sines_odd=A2, sines_even=A2, omega2=A2, shift=A2,
+    wheels=A3, wpars=A2, rails=A3, rpars=A2, stride=I8, normal_law=I8,
+    creep_law=FunctionType(creep.CREEP_LAW_SIGNATURE),
+    mat=A1, kalker=A2, hertz=A2, creep_par=A1, irr=A2, line=A2, run=A1,
+)
+MODEL = types.NamedTuple(tuple(MODEL_FIELD_TYPES[f] for f in Model._fields), Model)
+#: ``solver.assemble.work_arrays``: twelve 2-D arrays.
+WORK = types.UniTuple(A2, 12)
+#: ``solver.assemble.contact_probe``: probe, geo_out, rail_probe.
+PROBE = (A4, A3, A3)
+
+#: Argument types of each function compiled in a run, by (module, name); the comments name
+#: the arguments (see each function).
+SIGNATURES = {
+    # (wheels, wpars, rails, rpars, y, z, phi, psi, rail_states, stride, ridge, out)
+    (geometry, "wheelset_contacts"): (A3, A2, A3, A2, F8, F8, F8, F8, A2, I8, F8, A3),
+    # (m, q, v, x_w0, s_car, frames, sk, rail_states, rail_rates, acc, probe, geo_out, rail_probe)
+    (system, "_contact_forces"): (MODEL, A1, A1, F8, F8, A2, A2, A2, A2, A1) + PROBE,
+    # (a, b, poisson, table)
+    (creep, "kalker_cij"): (F8, F8, F8, A2),
+    # (table, s0, ds, s, row): called from Python by solver.run
+    (system, "table_at"): (A2, F8, F8, F8, I8),
+    # (m, q, v, acc, qmat, vals, fmat, modal, q_mo, q_me, h_sum, h_diff)
+    (system, "_track_forces"): (MODEL, A1, A1, A1) + (A2,) * 8,
+    # (m, q, v, e, frames, acc, edot, speed)
+    (system, "_elements"): (MODEL, A1, A1, A1, A2, A1, A1, F8),
+    # (m, vec, tmp)
+    (integrator, "_shift_window"): (MODEL, A1, A1),
+    # (m, t, q, v, a, x_w0, probe, rail_probe, sk, row)
+    (integrator, "record_state"): (MODEL, F8, A1, A1, A1, F8, A4, A3, A2, A1),
+    # (m, t, q, s_car, rail_probe, row, o)
+    (integrator, "record_flange"): (MODEL, F8, A1, F8, A3, A1, I8),
+    # (m, w, probe, geo_out, rail_probe, q, v, a, a_prev, e, edot, edot_prev, clock,
+    #  n_steps, dt, out_every, rec, tmp, q_ref, average, acc_row, tmp_row)
+    (integrator, "advance"): (MODEL, WORK) + PROBE + (A1,) * 8 + (I8, F8, I8, A2, A1, A1, BOOL, A1, A1),
+}
+
+#: The cold compile's two halves (see the module docstring): the child process compiles
+#: ``CHILD_GROUP``, this process ``OWN_GROUP`` and then the time loop (``advance``), which
+#: calls into both.
+CHILD_GROUP = ((geometry, "wheelset_contacts"), (system, "_contact_forces"), (creep, "kalker_cij"))
+OWN_GROUP = ((system, "table_at"), (integrator, "_shift_window"), (system, "_elements"), (system, "_track_forces"),
+             (integrator, "record_state"), (integrator, "record_flange"))
+GROUPS = {"child": CHILD_GROUP, "own": OWN_GROUP}
+
+#: Environment switch: ``VTCD_PARALLEL_COMPILE=0`` compiles a cold start in one process.
+PARALLEL_ENV = "VTCD_PARALLEL_COMPILE"
+#: The child: this module's command line, which compiles :data:`CHILD_GROUP`.
+CHILD_COMMAND = (sys.executable, "-m", "solver.compilation", "child")
+#: The longest wait for the child [s]; past it this process compiles what is left itself.
+CHILD_TIMEOUT_S = 600.0
+
+
+def dispatcher(key):
+    """The Numba dispatcher of a :data:`SIGNATURES` key (module, name)."""
+    module, name = key
+    return getattr(module, name)
+
+
+def is_cached() -> bool:
+    """Whether Numba's on-disk cache holds the time loop (``advance``) for its signature,
+    i.e. whether a run would load the kernel rather than compile it.
+
+    Reads the cache index through Numba internals (``Dispatcher._cache``); if they are not
+    there (another Numba version) the answer is True, so that nothing is started for
+    nothing."""
+    disp = dispatcher((integrator, "advance"))
+    sig = SIGNATURES[(integrator, "advance")]
+    try:
+        cache = disp._cache
+        key = cache._index_key(sig, disp.targetctx.codegen())
+        return key in cache._cache_file._load_index()
+    except Exception:
+        return True
+
+
+def compile_group(name: str) -> None:
+    """Compile (or load from the cache) every function of group ``name`` of :data:`GROUPS`."""
+    for key in GROUPS[name]:
+        dispatcher(key).compile(SIGNATURES[key])
+
+
+def _parallel_wanted() -> bool:
+    if os.environ.get(PARALLEL_ENV, "1").strip().lower() in ("0", "false", "no", "off"):
+        return False
+    try:
+        cpus = len(os.sched_getaffinity(0))
+    except AttributeError:  # not on Linux
+        cpus = os.cpu_count() or 1
+    return cpus >= 2
+
+
+def compile_kernel(parallel: bool | None = None) -> dict:
+    """Compile the time loop and everything it calls on two cores, if the cache lacks it.
+
+    Does nothing when Numba's cache holds the kernel (:func:`is_cached`), when JIT is
+    disabled, or without ``parallel`` (default: when this process may use two or more
+    cores and the environment variable ``VTCD_PARALLEL_COMPILE`` is not 0): the run then
+    loads or compiles the kernel as it goes, in this process. Otherwise a child process
+    compiles :data:`CHILD_GROUP` into the cache while this one compiles :data:`OWN_GROUP`;
+    then this one compiles ``advance``. If the child fails or times out, this process
+    compiles what it left out (a slower cold start, never a failed run).
+
+    Returns
+    -------
+    dict
+        ``cold`` (the cache did not hold the kernel), ``parallel`` (a child was started),
+        ``child_ok`` (it exited with status 0; None without a child), ``seconds`` (wall
+        time of this call) and its parts: ``own_group_s`` (this process's group),
+        ``child_wait_s`` (waiting for the child after that) and ``rest_s`` (the child's
+        group, loaded from the cache or compiled here, and ``advance``).
+    """
+    t0 = time.perf_counter()
+    cold = not numba.config.DISABLE_JIT and not is_cached()
+    if parallel is None:
+        parallel = _parallel_wanted()
+    info = {"cold": cold, "parallel": False, "child_ok": None, "seconds": 0.0}
+    if not (cold and parallel):
+        info["seconds"] = time.perf_counter() - t0
+        return info
+    # The child imports the same solver package as this process, wherever it came from.
+    root = str(Path(__file__).resolve().parents[1])
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join(p for p in (root, os.environ.get("PYTHONPATH")) if p))
+    child = subprocess.Popen(CHILD_COMMAND, env=env, stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
+                             stderr=subprocess.DEVNULL)
+    info["parallel"] = True
+    try:
+        t_own = time.perf_counter()
+        compile_group("own")
+        t_wait = time.perf_counter()
+        try:
+            info["child_ok"] = child.wait(timeout=CHILD_TIMEOUT_S) == 0
+        except subprocess.TimeoutExpired:
+            info["child_ok"] = False
+    finally:
+        if child.poll() is None:
+            child.kill()
+            child.wait()
+    t_rest = time.perf_counter()
+    compile_group("child")  # loaded from the cache the child wrote (compiled here if it did not)
+    dispatcher((integrator, "advance")).compile(SIGNATURES[(integrator, "advance")])
+    t_end = time.perf_counter()
+    info.update(seconds=t_end - t0, own_group_s=t_wait - t_own, child_wait_s=t_rest - t_wait,
+                rest_s=t_end - t_rest)
+    return info
+
+
+if __name__ == "__main__":
+    compile_group(sys.argv[1])

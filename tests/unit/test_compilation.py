@@ -1,0 +1,160 @@
+"""The kernel's declared signatures and the cold compile on two processes (solver.compilation)."""
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numba
+import numpy as np
+import pytest
+
+from solver import compilation
+from solver.assemble import assemble, contact_probe, work_arrays
+from solver.kernel import integrator
+from solver.scenario import load_scenario
+
+ROOT = Path(__file__).resolve().parents[2]
+SCENARIOS = ROOT / "examples" / "scenarios"
+
+
+@pytest.mark.parametrize("name", ["paper_cosine_vertical", "paper_c62_loaded", "quickstart", "paper_curve_R1000"])
+@pytest.mark.parametrize("creep_law", [None, "fastsim"])
+def test_declared_types_are_the_types_of_an_assembled_run(name, creep_law):
+    """Passenger car and freight wagon, two creep laws: the Model, the work arrays and the
+    contact probe have exactly the declared Numba types (else the precompiled functions
+    would not be the ones the run calls)."""
+    scenario = load_scenario(SCENARIOS / f"{name}.toml")
+    if creep_law:
+        scenario = load_scenario(dict(scenario.model_dump(), wheel_rail=dict(scenario.wheel_rail.model_dump(),
+                                                                              creep_law=creep_law)))
+    m = assemble(scenario).model
+    assert numba.typeof(m) == compilation.MODEL
+    assert numba.typeof(work_arrays(m)) == compilation.WORK
+    assert tuple(numba.typeof(a) for a in contact_probe(m)) == compilation.PROBE
+
+
+def test_every_model_field_is_declared():
+    assert set(compilation.MODEL_FIELD_TYPES) == set(compilation.Model._fields)
+
+
+_COLD_RUN = r"""
+import json, sys
+import numpy as np
+from numba.core import event
+from solver.compilation import compile_kernel
+info = compile_kernel(parallel=True)
+late = []
+class Listener(event.Listener):
+    def on_start(self, ev):
+        f = ev.data["dispatcher"].py_func
+        late.append(f.__module__ + "." + f.__qualname__)
+    def on_end(self, ev):
+        pass
+event.register("numba:compile", Listener())
+from solver.run import simulate
+from solver.scenario import load_scenario
+d = load_scenario(sys.argv[1]).model_dump()
+d["run"]["distance"] = None
+d["run"]["duration"] = 0.02
+d["solver"]["channels"] = ["*"]
+r = simulate(d)
+np.savez(sys.argv[2], time=r.time, **r.channels)
+print(json.dumps({"info": info, "late": late}))
+"""
+
+
+def test_a_cold_start_compiles_on_two_processes_and_runs_the_same(tmp_path):
+    """From an empty cache: the child compiles its group, this process the rest, and the
+    run then compiles nothing of the kernel but the run's creep law and freight stand-in
+    (kernel variants, compiled when a Model first holds them). The channels equal, bit for
+    bit, those of the same run here (whose kernel came from the ordinary cache)."""
+    scenario = SCENARIOS / "paper_cosine_vertical.toml"
+    out = tmp_path / "cold.npz"
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "cache"))
+    res = subprocess.run([sys.executable, "-c", _COLD_RUN, str(scenario), str(out)], capture_output=True, text=True,
+                         env=env, timeout=900, cwd=tmp_path)
+    assert res.returncode == 0, res.stderr[-3000:]
+    report = json.loads(res.stdout.strip().splitlines()[-1])
+    assert report["info"]["cold"] and report["info"]["parallel"] and report["info"]["child_ok"], report
+    variants = {"solver.kernel.creep.shen_hedrick_elkins", "solver.kernel.system._no_freight_element"}
+    assert set(report["late"]) <= variants, report["late"]
+    assert list((tmp_path / "cache").rglob("*_contact_forces*.nbi")), "the child wrote no cache entry"
+
+    from solver.run import simulate
+
+    d = load_scenario(scenario).model_dump()
+    d["run"]["distance"] = None
+    d["run"]["duration"] = 0.02
+    d["solver"]["channels"] = ["*"]
+    here = simulate(d)
+    cold = np.load(out)
+    assert set(cold.files) == set(here.channels) | {"time"}
+    np.testing.assert_array_equal(cold["time"], here.time)
+    for name, values in here.channels.items():
+        np.testing.assert_array_equal(cold[name], values, err_msg=name)
+
+
+class _Recorder:
+    def __init__(self):
+        self.calls = []
+
+    def group(self, name):
+        self.calls.append(name)
+
+    def dispatcher(self, key):
+        recorder = self
+
+        class _Dispatcher:
+            def compile(self, sig):
+                recorder.calls.append(key[1])
+
+        return _Dispatcher()
+
+
+def test_a_failing_child_leaves_its_group_to_this_process(monkeypatch):
+    rec = _Recorder()
+    monkeypatch.setattr(compilation, "is_cached", lambda: False)
+    monkeypatch.setattr(compilation, "compile_group", rec.group)
+    monkeypatch.setattr(compilation, "dispatcher", rec.dispatcher)
+    monkeypatch.setattr(compilation, "CHILD_COMMAND", (sys.executable, "-c", "raise SystemExit(3)"))
+    info = compilation.compile_kernel(parallel=True)
+    assert info["cold"] and info["parallel"] and info["child_ok"] is False
+    assert rec.calls == ["own", "child", "advance"]
+
+
+def test_a_child_past_its_time_is_stopped_and_its_group_compiled_here(monkeypatch):
+    rec = _Recorder()
+    monkeypatch.setattr(compilation, "is_cached", lambda: False)
+    monkeypatch.setattr(compilation, "compile_group", rec.group)
+    monkeypatch.setattr(compilation, "dispatcher", rec.dispatcher)
+    monkeypatch.setattr(compilation, "CHILD_COMMAND", (sys.executable, "-c", "import time; time.sleep(60)"))
+    monkeypatch.setattr(compilation, "CHILD_TIMEOUT_S", 0.5)
+    info = compilation.compile_kernel(parallel=True)
+    assert info["child_ok"] is False and info["seconds"] < 30
+    assert rec.calls == ["own", "child", "advance"]
+
+
+@pytest.mark.parametrize("why", ["warm", "serial", "env"])
+def test_no_child_when_the_cache_is_warm_or_parallel_is_off(monkeypatch, why):
+    def refuse(*args, **kwargs):
+        raise AssertionError("a child process was started")
+
+    monkeypatch.setattr(compilation.subprocess, "Popen", refuse)
+    monkeypatch.setattr(compilation, "is_cached", lambda: why == "warm")
+    if why == "env":
+        monkeypatch.setenv(compilation.PARALLEL_ENV, "0")
+    info = compilation.compile_kernel(parallel=False if why == "serial" else None)
+    assert info["parallel"] is False and info["cold"] is (why != "warm")
+
+
+def test_the_cache_check_sees_the_time_loop_once_it_is_compiled():
+    from solver.run import simulate
+
+    d = load_scenario(SCENARIOS / "quickstart.toml").model_dump()
+    d["run"]["distance"] = None
+    d["run"]["duration"] = 0.002
+    simulate(d)
+    assert integrator.advance.signatures == [compilation.SIGNATURES[(integrator, "advance")]]
+    assert compilation.is_cached()
