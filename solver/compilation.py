@@ -17,8 +17,14 @@ process compiles the first into Numba's on-disk cache; then it compiles the time
 which loads the first group from that cache instead of compiling it. The machine code is
 the same as that of a serial compile (the same functions, options and signatures; only
 the process that compiled them differs), so results do not change.
+
+One cold compile at a time: a lock file in the cache folder makes a second process that
+starts on a cold cache (a service's other workers, runs started together) wait for the
+first and then load what it compiled, instead of compiling the same kernel once more on
+the same cores.
 """
 
+import contextlib
 import os
 import subprocess
 import sys
@@ -132,60 +138,116 @@ def _parallel_wanted() -> bool:
     return cpus >= 2
 
 
-def compile_kernel(parallel: bool | None = None) -> dict:
-    """Compile the time loop and everything it calls on two cores, if the cache lacks it.
+@contextlib.contextmanager
+def _compile_lock(timeout_s: float):
+    """Hold an exclusive lock on ``vtcd-compile.lock`` in Numba's cache folder (``flock``),
+    waiting up to ``timeout_s``; yields whether it is held (False where there is no
+    ``fcntl``, the folder is not writable or the wait ran out: the caller then compiles
+    without it, as before there was a lock)."""
+    try:
+        import fcntl
 
-    Does nothing when Numba's cache holds the kernel (:func:`is_cached`), when JIT is
-    disabled, or without ``parallel`` (default: when this process may use two or more
-    cores and the environment variable ``VTCD_PARALLEL_COMPILE`` is not 0): the run then
-    loads or compiles the kernel as it goes, in this process. Otherwise a child process
-    compiles :data:`CHILD_GROUP` into the cache while this one compiles :data:`OWN_GROUP`;
-    then this one compiles ``advance``. If the child fails or times out, this process
-    compiles what it left out (a slower cold start, never a failed run).
+        Path(numba.config.CACHE_DIR).mkdir(parents=True, exist_ok=True)
+        fh = open(Path(numba.config.CACHE_DIR) / "vtcd-compile.lock", "a+")
+    except (ImportError, OSError):
+        yield False
+        return
+    with fh:
+        deadline = time.monotonic() + timeout_s
+        held = False
+        while True:
+            try:
+                fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
+                held = True
+                break
+            except OSError:
+                if time.monotonic() > deadline:
+                    break
+                time.sleep(0.1)
+        try:
+            yield held
+        finally:
+            if held:
+                fcntl.flock(fh, fcntl.LOCK_UN)
+
+
+def compile_kernel(parallel: bool | None = None) -> dict:
+    """Compile the time loop and everything it calls, if Numba's cache lacks it.
+
+    Does nothing when the cache holds the kernel (:func:`is_cached`) or JIT is disabled.
+    On a cold cache, one process at a time compiles (a lock in the cache folder): a process
+    that finds another one compiling waits for it and then loads its result, so that a
+    service's workers starting together, or several runs started at once, compile the
+    kernel once and not once each. With ``parallel`` (default: when this process may use
+    two or more cores and the environment variable ``VTCD_PARALLEL_COMPILE`` is not 0) a
+    child process compiles :data:`CHILD_GROUP` into the cache while this one compiles
+    :data:`OWN_GROUP`; then this one compiles ``advance``. If the child fails or times
+    out, this process compiles what it left out (a slower cold start, never a failed run).
+    Without ``parallel`` this process compiles everything, as a run would on its way.
 
     Returns
     -------
     dict
         ``cold`` (the cache did not hold the kernel), ``parallel`` (a child was started),
         ``child_ok`` (it exited with status 0; None without a child), ``seconds`` (wall
-        time of this call) and its parts: ``own_group_s`` (this process's group),
-        ``child_wait_s`` (waiting for the child after that) and ``rest_s`` (the child's
-        group, loaded from the cache or compiled here, and ``advance``).
+        time of this call), ``waited_s`` (waiting for another process's compile; the cache
+        then held the kernel, and nothing was compiled here) and, when this process
+        compiled, ``own_group_s`` (its group), ``child_wait_s`` (waiting for the child
+        after that) and ``rest_s`` (the child's group, loaded from the cache or compiled
+        here, and ``advance``).
     """
     t0 = time.perf_counter()
     cold = not numba.config.DISABLE_JIT and not is_cached()
+    info = {"cold": cold, "parallel": False, "child_ok": None, "seconds": 0.0, "waited_s": 0.0}
+    if not cold:
+        return info
     if parallel is None:
         parallel = _parallel_wanted()
-    info = {"cold": cold, "parallel": False, "child_ok": None, "seconds": 0.0}
-    if not (cold and parallel):
-        info["seconds"] = time.perf_counter() - t0
-        return info
-    # The child imports the same solver package as this process, wherever it came from.
-    root = str(Path(__file__).resolve().parents[1])
-    env = dict(os.environ, PYTHONPATH=os.pathsep.join(p for p in (root, os.environ.get("PYTHONPATH")) if p))
-    child = subprocess.Popen(CHILD_COMMAND, env=env, stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
-                             stderr=subprocess.DEVNULL)
-    info["parallel"] = True
-    try:
-        t_own = time.perf_counter()
-        compile_group("own")
-        t_wait = time.perf_counter()
+    with _compile_lock(CHILD_TIMEOUT_S + 300.0):
+        t_locked = time.perf_counter()
+        info["waited_s"] = t_locked - t0
+        if is_cached():  # another process compiled it while this one waited
+            info["seconds"] = time.perf_counter() - t0
+            return info
+        child = None
+        if parallel:
+            # The child imports the same solver package as this process, wherever it came from.
+            root = str(Path(__file__).resolve().parents[1])
+            env = dict(os.environ, PYTHONPATH=os.pathsep.join(p for p in (root, os.environ.get("PYTHONPATH")) if p))
+            child = subprocess.Popen(CHILD_COMMAND, env=env, stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
+                                     stderr=subprocess.DEVNULL)
+            info["parallel"] = True
         try:
-            info["child_ok"] = child.wait(timeout=CHILD_TIMEOUT_S) == 0
-        except subprocess.TimeoutExpired:
-            info["child_ok"] = False
-    finally:
-        if child.poll() is None:
-            child.kill()
-            child.wait()
-    t_rest = time.perf_counter()
-    compile_group("child")  # loaded from the cache the child wrote (compiled here if it did not)
-    dispatcher((integrator, "advance")).compile(SIGNATURES[(integrator, "advance")])
-    t_end = time.perf_counter()
-    info.update(seconds=t_end - t0, own_group_s=t_wait - t_own, child_wait_s=t_rest - t_wait,
+            compile_group("own")
+            t_wait = time.perf_counter()
+            if child is not None:
+                try:
+                    info["child_ok"] = child.wait(timeout=CHILD_TIMEOUT_S) == 0
+                except subprocess.TimeoutExpired:
+                    info["child_ok"] = False
+        finally:
+            if child is not None and child.poll() is None:
+                child.kill()
+                child.wait()
+        t_rest = time.perf_counter()
+        compile_group("child")  # loaded from the cache the child wrote (compiled here if it did not)
+        dispatcher((integrator, "advance")).compile(SIGNATURES[(integrator, "advance")])
+        t_end = time.perf_counter()
+    info.update(seconds=t_end - t0, own_group_s=t_wait - t_locked, child_wait_s=t_rest - t_wait,
                 rest_s=t_end - t_rest)
     return info
 
 
+def _exit_when_orphaned(parent_pid: int, period_s: float = 0.5) -> None:
+    """The child's watch: its parent gone (a killed run, a stopped service worker), it stops
+    rather than compile on for nobody."""
+    while os.getppid() == parent_pid:
+        time.sleep(period_s)
+    os._exit(1)
+
+
 if __name__ == "__main__":
+    import threading
+
+    threading.Thread(target=_exit_when_orphaned, args=(os.getppid(),), daemon=True).start()
     compile_group(sys.argv[1])

@@ -141,12 +141,45 @@ def test_no_child_when_the_cache_is_warm_or_parallel_is_off(monkeypatch, why):
     def refuse(*args, **kwargs):
         raise AssertionError("a child process was started")
 
+    rec = _Recorder()
     monkeypatch.setattr(compilation.subprocess, "Popen", refuse)
     monkeypatch.setattr(compilation, "is_cached", lambda: why == "warm")
+    monkeypatch.setattr(compilation, "compile_group", rec.group)
+    monkeypatch.setattr(compilation, "dispatcher", rec.dispatcher)
     if why == "env":
         monkeypatch.setenv(compilation.PARALLEL_ENV, "0")
     info = compilation.compile_kernel(parallel=False if why == "serial" else None)
     assert info["parallel"] is False and info["cold"] is (why != "warm")
+    # warm: nothing to do; one process: all of it here, in the same order
+    assert rec.calls == ([] if why == "warm" else ["own", "child", "advance"])
+
+
+def test_a_process_that_finds_another_compiling_waits_and_then_compiles_nothing(monkeypatch, tmp_path):
+    """The lock in the cache folder: while it is held elsewhere, compile_kernel waits; when
+    the holder has filled the cache, it returns without compiling or starting a child."""
+    import fcntl
+    import threading
+
+    monkeypatch.setattr(compilation.numba.config, "CACHE_DIR", str(tmp_path))
+    done = threading.Event()
+    rec = _Recorder()
+    monkeypatch.setattr(compilation, "is_cached", done.is_set)
+    monkeypatch.setattr(compilation, "compile_group", rec.group)
+    monkeypatch.setattr(compilation, "dispatcher", rec.dispatcher)
+    monkeypatch.setattr(compilation.subprocess, "Popen", lambda *a, **k: pytest.fail("a child was started"))
+    result = {}
+    with open(tmp_path / "vtcd-compile.lock", "a+") as other:  # another process's lock
+        fcntl.flock(other, fcntl.LOCK_EX)
+        waiter = threading.Thread(target=lambda: result.update(compilation.compile_kernel(parallel=True)))
+        waiter.start()
+        waiter.join(0.5)
+        assert waiter.is_alive(), "compile_kernel did not wait for the lock"
+        done.set()  # the other process has written the cache
+        fcntl.flock(other, fcntl.LOCK_UN)
+    waiter.join(10)
+    assert not waiter.is_alive()
+    assert result["cold"] and result["waited_s"] >= 0.4 and result["parallel"] is False
+    assert rec.calls == []
 
 
 def test_the_cache_check_sees_the_time_loop_once_it_is_compiled():
@@ -158,3 +191,35 @@ def test_the_cache_check_sees_the_time_loop_once_it_is_compiled():
     simulate(d)
     assert integrator.advance.signatures == [compilation.SIGNATURES[(integrator, "advance")]]
     assert compilation.is_cached()
+
+
+def test_the_child_stops_when_its_parent_dies(tmp_path):
+    """A run killed during a cold compile leaves no child compiling on for nobody."""
+    import signal
+    import time
+
+    parent = subprocess.Popen(
+        [sys.executable, "-c", "import subprocess, sys, time\n"
+         "p = subprocess.Popen([sys.executable, '-m', 'solver.compilation', 'child'])\n"
+         "print(p.pid, flush=True)\ntime.sleep(120)\n"],
+        stdout=subprocess.PIPE, text=True, env=dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path)))
+    child_pid = int(parent.stdout.readline())
+    time.sleep(1.0)
+    parent.send_signal(signal.SIGKILL)
+    parent.wait()
+    deadline = time.monotonic() + 60
+    while time.monotonic() < deadline and _running(child_pid):
+        time.sleep(0.2)
+    if _running(child_pid):
+        os.kill(child_pid, signal.SIGKILL)
+        pytest.fail("the compile child outlived its parent by 60 s")
+
+
+def _running(pid: int) -> bool:
+    """Whether the process exists and is not a zombie (an orphan's zombie waits for a
+    reaper that a container's first process may never be)."""
+    try:
+        status = Path(f"/proc/{pid}/status").read_text()
+    except OSError:
+        return False
+    return "\nState:\tZ" not in status
