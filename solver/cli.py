@@ -265,6 +265,12 @@ def run(
     if assignments:
         scn = _with_assignments(scn, assignments)
     out_dir = Path(output)
+    if not quiet:
+        from solver.compilation import is_cached
+
+        if not is_cached():
+            typer.echo("first run: compiling the Numba kernel (about half a minute on two cores; "
+                       "cached for later runs)", err=True)
     if quiet:
         results = simulate(scn)
     else:

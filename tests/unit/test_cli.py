@@ -75,3 +75,19 @@ def test_bad_profile_file_names_file_and_line(tmp_path):
     res = vtcd("geometry", "--wheel", str(bad))
     assert res.returncode == 2
     assert "wheel.csv:9" in res.stderr and "Traceback" not in res.stderr
+
+
+def test_run_says_when_it_compiles_the_kernel(tmp_path):
+    """On an empty Numba cache ``vtcd run`` says why the first half minute shows no progress
+    (the run is stopped once it has said so)."""
+    import os
+
+    proc = subprocess.Popen([sys.executable, "-m", "solver.cli", "run", "-o", str(tmp_path / "out")],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, cwd=tmp_path,
+                            env=dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "cache")))
+    try:
+        line = proc.stderr.readline()
+    finally:
+        proc.kill()
+        proc.wait()
+    assert "compiling the Numba kernel" in line
