@@ -142,8 +142,8 @@ def _parallel_wanted() -> bool:
 def _compile_lock(timeout_s: float):
     """Hold an exclusive lock on ``vtcd-compile.lock`` in Numba's cache folder (``flock``),
     waiting up to ``timeout_s``; yields whether it is held (False where there is no
-    ``fcntl``, the folder is not writable or the wait ran out: the caller then compiles
-    without it, as before there was a lock)."""
+    ``fcntl``, the folder is not writable, the file system has no locks or the wait ran
+    out: the caller then compiles without it, as before there was a lock)."""
     try:
         import fcntl
 
@@ -160,10 +160,12 @@ def _compile_lock(timeout_s: float):
                 fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
                 held = True
                 break
-            except OSError:
+            except BlockingIOError:  # held by another process
                 if time.monotonic() > deadline:
                     break
                 time.sleep(0.1)
+            except OSError:  # no locks on this file system (e.g. ENOLCK): go without
+                break
         try:
             yield held
         finally:

@@ -223,3 +223,25 @@ def _running(pid: int) -> bool:
     except OSError:
         return False
     return "\nState:\tZ" not in status
+
+
+def test_a_file_system_without_locks_does_not_hold_up_the_compile(monkeypatch, tmp_path):
+    """flock failing with anything but 'held elsewhere' (ENOLCK on some network file
+    systems) means no lock, at once, not a wait for one."""
+    import errno
+    import fcntl
+    import time
+
+    def no_locks(fh, op):
+        raise OSError(errno.ENOLCK, "No locks available")
+
+    rec = _Recorder()
+    monkeypatch.setattr(compilation.numba.config, "CACHE_DIR", str(tmp_path))
+    monkeypatch.setattr(fcntl, "flock", no_locks)
+    monkeypatch.setattr(compilation, "is_cached", lambda: False)
+    monkeypatch.setattr(compilation, "compile_group", rec.group)
+    monkeypatch.setattr(compilation, "dispatcher", rec.dispatcher)
+    t0 = time.monotonic()
+    info = compilation.compile_kernel(parallel=False)
+    assert time.monotonic() - t0 < 5 and info["waited_s"] < 5
+    assert rec.calls == ["own", "child", "advance"]
