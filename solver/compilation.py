@@ -29,6 +29,7 @@ import os
 import subprocess
 import sys
 import time
+import warnings
 from pathlib import Path
 
 import numba
@@ -123,9 +124,21 @@ def is_cached() -> bool:
 
 
 def compile_group(name: str) -> None:
-    """Compile (or load from the cache) every function of group ``name`` of :data:`GROUPS`."""
-    for key in GROUPS[name]:
+    """Compile (or load from the cache) every function of group ``name`` of :data:`GROUPS`
+    (``"own"``, ``"child"``) or the time loop (``"advance"``)."""
+    keys = ((integrator, "advance"),) if name == "advance" else GROUPS[name]
+    for key in keys:
         dispatcher(key).compile(SIGNATURES[key])
+
+
+def _try_compile(name: str, errors: list) -> None:
+    """:func:`compile_group`, an error noted instead of raised: a declaration that no
+    longer matches its function (a kernel function given a new argument) must cost a
+    compile on the run's way, not the run."""
+    try:
+        compile_group(name)
+    except Exception as exc:
+        errors.append(f"{name}: {type(exc).__name__}: {str(exc).splitlines()[0] if str(exc) else ''}")
 
 
 def _parallel_wanted() -> bool:
@@ -191,7 +204,8 @@ def compile_kernel(parallel: bool | None = None) -> dict:
     -------
     dict
         ``cold`` (the cache did not hold the kernel), ``parallel`` (a child was started),
-        ``child_ok`` (it exited with status 0; None without a child), ``seconds`` (wall
+        ``child_ok`` (it exited with status 0; None without a child), ``errors`` (declared
+        signatures that failed to compile, each also a RuntimeWarning), ``seconds`` (wall
         time of this call), ``waited_s`` (waiting for another process's compile; the cache
         then held the kernel, and nothing was compiled here) and, when this process
         compiled, ``own_group_s`` (its group), ``child_wait_s`` (waiting for the child
@@ -200,7 +214,7 @@ def compile_kernel(parallel: bool | None = None) -> dict:
     """
     t0 = time.perf_counter()
     cold = not numba.config.DISABLE_JIT and not is_cached()
-    info = {"cold": cold, "parallel": False, "child_ok": None, "seconds": 0.0, "waited_s": 0.0}
+    info = {"cold": cold, "parallel": False, "child_ok": None, "seconds": 0.0, "waited_s": 0.0, "errors": []}
     if not cold:
         return info
     if parallel is None:
@@ -220,7 +234,7 @@ def compile_kernel(parallel: bool | None = None) -> dict:
                                      stderr=subprocess.DEVNULL)
             info["parallel"] = True
         try:
-            compile_group("own")
+            _try_compile("own", info["errors"])
             t_wait = time.perf_counter()
             if child is not None:
                 try:
@@ -232,11 +246,15 @@ def compile_kernel(parallel: bool | None = None) -> dict:
                 child.kill()
                 child.wait()
         t_rest = time.perf_counter()
-        compile_group("child")  # loaded from the cache the child wrote (compiled here if it did not)
-        dispatcher((integrator, "advance")).compile(SIGNATURES[(integrator, "advance")])
+        _try_compile("child", info["errors"])  # loaded from the cache the child wrote (or compiled here)
+        _try_compile("advance", info["errors"])
         t_end = time.perf_counter()
     info.update(seconds=t_end - t0, own_group_s=t_wait - t_locked, child_wait_s=t_rest - t_wait,
                 rest_s=t_end - t_rest)
+    if info["errors"]:
+        warnings.warn("solver.compilation: the declared kernel signatures no longer match the kernel ("
+                      + "; ".join(info["errors"]) + "); the run compiles what is missing as it goes",
+                      RuntimeWarning, stacklevel=2)
     return info
 
 

@@ -78,6 +78,7 @@ def test_a_cold_start_compiles_on_two_processes_and_runs_the_same(tmp_path):
     assert res.returncode == 0, res.stderr[-3000:]
     report = json.loads(res.stdout.strip().splitlines()[-1])
     assert report["info"]["cold"] and report["info"]["parallel"] and report["info"]["child_ok"], report
+    assert report["info"]["errors"] == [], report
     variants = {"solver.kernel.creep.shen_hedrick_elkins", "solver.kernel.system._no_freight_element"}
     assert set(report["late"]) <= variants, report["late"]
     assert list((tmp_path / "cache").rglob("*_contact_forces*.nbi")), "the child wrote no cache entry"
@@ -245,3 +246,20 @@ def test_a_file_system_without_locks_does_not_hold_up_the_compile(monkeypatch, t
     info = compilation.compile_kernel(parallel=False)
     assert time.monotonic() - t0 < 5 and info["waited_s"] < 5
     assert rec.calls == ["own", "child", "advance"]
+
+
+def test_a_stale_declaration_warns_and_leaves_the_compile_to_the_run(monkeypatch):
+    """A kernel function whose declared argument types no longer fit it (here: too few)
+    fails to compile up front; compile_kernel warns, names it, and returns, so that the
+    run compiles it on its way instead of failing."""
+    from solver.kernel import system
+
+    signatures = dict(compilation.SIGNATURES)
+    signatures[(system, "_elements")] = (compilation.MODEL,)
+    signatures[(integrator, "advance")] = (compilation.F8,)
+    monkeypatch.setattr(compilation, "SIGNATURES", signatures)
+    monkeypatch.setattr(compilation, "GROUPS", {"own": ((system, "_elements"),), "child": ()})
+    monkeypatch.setattr(compilation, "is_cached", lambda: False)
+    with pytest.warns(RuntimeWarning, match="no longer match"):
+        info = compilation.compile_kernel(parallel=False)
+    assert [e.split(":")[0] for e in info["errors"]] == ["own", "advance"]
