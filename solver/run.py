@@ -14,8 +14,8 @@ from dataclasses import dataclass, replace as _replace_fields
 import numpy as np
 
 from solver.assemble import Assembly, assemble, contact_probe, work_arrays
-from solver.kernel import integrator as ki
 from solver.compilation import compile_kernel
+from solver.kernel import integrator as ki
 from solver.kernel import wheel_rail as wr
 from solver.kernel.model import (
     BODY_DOF, DOF_PITCH, DOF_ROLL, EL_STICK_FRICTION, EL_STICK_YAW_FRICTION, EL_TYPE, EP_P0, LN_CANT, LN_DCANT, LN_DKAPPA,
@@ -602,7 +602,7 @@ def simulate(scenario, *, progress=None, cancel=None, on_chunk=None, channels=No
     if not isinstance(scenario, Scenario):
         scenario = load_scenario(scenario)
     wall0 = _time.perf_counter()
-    compile_kernel()  # a cold start compiles on two cores (solver.kernel.compilation)
+    compile_kernel()  # a cold cache: compiled on two cores, one process at a time (solver.compilation)
     asm = assemble(scenario, base_dir=base_dir)
     state, static_info = initial_state(asm)
     m = asm.model
