@@ -97,65 +97,47 @@ def test_a_cold_start_compiles_on_two_processes_and_runs_the_same(tmp_path):
         np.testing.assert_array_equal(cold[name], values, err_msg=name)
 
 
-class _Recorder:
-    def __init__(self):
-        self.calls = []
-
-    def group(self, name):
-        self.calls.append(name)
-
-    def dispatcher(self, key):
-        recorder = self
-
-        class _Dispatcher:
-            def compile(self, sig):
-                recorder.calls.append(key[1])
-
-        return _Dispatcher()
-
-
-def test_a_failing_child_leaves_its_group_to_this_process(monkeypatch):
-    rec = _Recorder()
+@pytest.fixture
+def compiles(monkeypatch):
+    """A cold cache (``is_cached`` False) where compiling a group only records its name:
+    the list of the groups compiled, in order."""
+    calls = []
     monkeypatch.setattr(compilation, "is_cached", lambda: False)
-    monkeypatch.setattr(compilation, "compile_group", rec.group)
-    monkeypatch.setattr(compilation, "dispatcher", rec.dispatcher)
+    monkeypatch.setattr(compilation, "compile_group", calls.append)
+    return calls
+
+
+def test_a_failing_child_leaves_its_group_to_this_process(monkeypatch, compiles):
     monkeypatch.setattr(compilation, "CHILD_COMMAND", (sys.executable, "-c", "raise SystemExit(3)"))
     info = compilation.compile_kernel(parallel=True)
     assert info["cold"] and info["parallel"] and info["child_ok"] is False
-    assert rec.calls == ["own", "child", "advance"]
+    assert compiles == ["own", "child", "advance"]
 
 
-def test_a_child_past_its_time_is_stopped_and_its_group_compiled_here(monkeypatch):
-    rec = _Recorder()
-    monkeypatch.setattr(compilation, "is_cached", lambda: False)
-    monkeypatch.setattr(compilation, "compile_group", rec.group)
-    monkeypatch.setattr(compilation, "dispatcher", rec.dispatcher)
+def test_a_child_past_its_time_is_stopped_and_its_group_compiled_here(monkeypatch, compiles):
     monkeypatch.setattr(compilation, "CHILD_COMMAND", (sys.executable, "-c", "import time; time.sleep(60)"))
     monkeypatch.setattr(compilation, "CHILD_TIMEOUT_S", 0.5)
     info = compilation.compile_kernel(parallel=True)
     assert info["child_ok"] is False and info["seconds"] < 30
-    assert rec.calls == ["own", "child", "advance"]
+    assert compiles == ["own", "child", "advance"]
 
 
 @pytest.mark.parametrize("why", ["warm", "serial", "env"])
-def test_no_child_when_the_cache_is_warm_or_parallel_is_off(monkeypatch, why):
+def test_no_child_when_the_cache_is_warm_or_parallel_is_off(monkeypatch, compiles, why):
     def refuse(*args, **kwargs):
         raise AssertionError("a child process was started")
 
-    rec = _Recorder()
     monkeypatch.setattr(compilation.subprocess, "Popen", refuse)
     monkeypatch.setattr(compilation, "is_cached", lambda: why == "warm")
-    monkeypatch.setattr(compilation, "compile_group", rec.group)
-    monkeypatch.setattr(compilation, "dispatcher", rec.dispatcher)
     if why == "env":
         monkeypatch.setenv(compilation.PARALLEL_ENV, "0")
     info = compilation.compile_kernel(parallel=False if why == "serial" else None)
     assert info["parallel"] is False and info["cold"] is (why != "warm")
     # warm: nothing to do; one process: all of it here, in the same order
-    assert rec.calls == ([] if why == "warm" else ["own", "child", "advance"])
+    assert compiles == ([] if why == "warm" else ["own", "child", "advance"])
 
 
-def test_a_process_that_finds_another_compiling_waits_and_then_compiles_nothing(monkeypatch, tmp_path):
+def test_a_process_that_finds_another_compiling_waits_and_then_compiles_nothing(monkeypatch, tmp_path, compiles):
     """The lock in the cache folder: while it is held elsewhere, compile_kernel waits; when
     the holder has filled the cache, it returns without compiling or starting a child."""
     import fcntl
@@ -163,10 +145,7 @@ def test_a_process_that_finds_another_compiling_waits_and_then_compiles_nothing(
 
     monkeypatch.setattr(compilation.numba.config, "CACHE_DIR", str(tmp_path))
     done = threading.Event()
-    rec = _Recorder()
     monkeypatch.setattr(compilation, "is_cached", done.is_set)
-    monkeypatch.setattr(compilation, "compile_group", rec.group)
-    monkeypatch.setattr(compilation, "dispatcher", rec.dispatcher)
     monkeypatch.setattr(compilation.subprocess, "Popen", lambda *a, **k: pytest.fail("a child was started"))
     result = {}
     with open(tmp_path / "vtcd-compile.lock", "a+") as other:  # another process's lock
@@ -180,7 +159,7 @@ def test_a_process_that_finds_another_compiling_waits_and_then_compiles_nothing(
     waiter.join(10)
     assert not waiter.is_alive()
     assert result["cold"] and result["waited_s"] >= 0.4 and result["parallel"] is False
-    assert rec.calls == []
+    assert compiles == []
 
 
 def test_the_cache_check_sees_the_time_loop_once_it_is_compiled():
@@ -226,7 +205,7 @@ def _running(pid: int) -> bool:
     return "\nState:\tZ" not in status
 
 
-def test_a_file_system_without_locks_does_not_hold_up_the_compile(monkeypatch, tmp_path):
+def test_a_file_system_without_locks_does_not_hold_up_the_compile(monkeypatch, tmp_path, compiles):
     """flock failing with anything but 'held elsewhere' (ENOLCK on some network file
     systems) means no lock, at once, not a wait for one."""
     import errno
@@ -236,16 +215,12 @@ def test_a_file_system_without_locks_does_not_hold_up_the_compile(monkeypatch, t
     def no_locks(fh, op):
         raise OSError(errno.ENOLCK, "No locks available")
 
-    rec = _Recorder()
     monkeypatch.setattr(compilation.numba.config, "CACHE_DIR", str(tmp_path))
     monkeypatch.setattr(fcntl, "flock", no_locks)
-    monkeypatch.setattr(compilation, "is_cached", lambda: False)
-    monkeypatch.setattr(compilation, "compile_group", rec.group)
-    monkeypatch.setattr(compilation, "dispatcher", rec.dispatcher)
     t0 = time.monotonic()
     info = compilation.compile_kernel(parallel=False)
     assert time.monotonic() - t0 < 5 and info["waited_s"] < 5
-    assert rec.calls == ["own", "child", "advance"]
+    assert compiles == ["own", "child", "advance"]
 
 
 def test_a_stale_declaration_warns_and_leaves_the_compile_to_the_run(monkeypatch):
