@@ -61,15 +61,22 @@ d["run"]["duration"] = 0.02
 d["solver"]["channels"] = ["*"]
 r = simulate(d)
 np.savez(sys.argv[2], time=r.time, **r.channels)
-print(json.dumps({"info": info, "late": late}))
+from solver import compilation as c
+entries = {}  # per declared function: cache entries, and whether the declared one is among them
+for key, sig in c.SIGNATURES.items():
+    d = c.dispatcher(key)
+    index = d._cache._cache_file._load_index()
+    entries[key[1]] = [len(index), d._cache._index_key(sig, d.targetctx.codegen()) in index]
+print(json.dumps({"info": info, "late": late, "entries": entries}))
 """
 
 
 def test_a_cold_start_compiles_on_two_processes_and_runs_the_same(tmp_path):
     """From an empty cache: the child compiles its group, this process the rest, and the
     run then compiles nothing of the kernel but the run's creep law and freight stand-in
-    (kernel variants, compiled when a Model first holds them). The channels equal, bit for
-    bit, those of the same run here (whose kernel came from the ordinary cache)."""
+    (kernel variants, compiled when a Model first holds them); every declared signature is
+    the one the run used. The channels equal, bit for bit, those of the same run here
+    (whose kernel came from the ordinary cache)."""
     scenario = SCENARIOS / "paper_cosine_vertical.toml"
     out = tmp_path / "cold.npz"
     env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "cache"))
@@ -81,6 +88,9 @@ def test_a_cold_start_compiles_on_two_processes_and_runs_the_same(tmp_path):
     assert report["info"]["errors"] == [], report
     variants = {"solver.kernel.creep.shen_hedrick_elkins", "solver.kernel.system._no_freight_element"}
     assert set(report["late"]) <= variants, report["late"]
+    # one cache entry per declared function, the declared one: a declaration that did not
+    # match what the run passes would have left a second entry (the run's own)
+    assert {name: e for name, e in report["entries"].items() if e != [1, True]} == {}
     assert list((tmp_path / "cache").rglob("*_contact_forces*.nbi")), "the child wrote no cache entry"
 
     from solver.run import simulate
