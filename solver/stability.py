@@ -436,6 +436,9 @@ def critical_speed(scenario, settings: StabilitySettings | None = None, log=None
     log = log or (lambda msg: None)
     if not isinstance(scenario, Scenario):
         scenario = load_scenario(scenario)
+    from solver.compilation import compile_kernel
+
+    compile_kernel()  # as simulate: a cold cache is compiled on two cores, one process at a time
     result = StabilityResult(settings=asdict(s))
     duration = max(s.hold_s + (s.v_max_kmh - s.v_min_kmh) / s.ramp_rate_kmh_s, s.run_s)
     runner = _Runner(scenario, s.v_min_kmh, duration, s.v_max_kmh,
