@@ -90,7 +90,11 @@ def test_live_viewer_follows_a_running_job(server):
         size, comp = int.from_bytes(frame[:8], "little"), int.from_bytes(frame[8:16], "little")
         return zstandard.ZstdDecompressor().decompress(frame[16:16 + comp], max_output_size=size)
 
-    r = server.client.post("/api/jobs", json={"preset": "quickstart", "overrides": {"run": {"distance": 40.0}}})
+    # Long enough (6.75 s simulated, some 4 s of running) that chunks still come after the
+    # viewer has been built and the client has connected: with 40 m the job could finish
+    # first, and the client then saw only "succeeded" (3 times in 10 here).
+    r = server.client.post("/api/jobs", json={"preset": "quickstart", "overrides": {
+        "line": {"sections": [{"type": "tangent", "length": 400.0}]}, "run": {"distance": 300.0}}})
     assert r.status_code == 201, r.text
     job_id = r.json()["id"]
     t_end = time.monotonic() + 60
@@ -112,3 +116,30 @@ def test_live_viewer_follows_a_running_job(server):
     running = [t for t in texts if b"Live**: job running" in t]
     assert running, "the viewer never showed the job running"
     assert server.wait_for(job_id)["status"] == "succeeded"
+
+
+def test_the_viewer_of_a_job_that_cannot_run_says_why(server):
+    """A queued job whose scenario passes validation but cannot be assembled (40 km/h: the
+    creep damping asks for a smaller dt) gets a 409 naming the reason from its live viewer,
+    not a 500. Two long jobs ahead of it keep both workers busy, so that it stays queued."""
+    import time
+
+    long_run = {"preset": "quickstart", "overrides": {
+        "line": {"sections": [{"type": "tangent", "length": 400.0}]}, "run": {"distance": 300.0}}}
+    ahead = [server.client.post("/api/jobs", json=long_run).json()["id"] for _ in range(2)]
+    try:
+        t_end = time.monotonic() + 60
+        while any(server.client.get(f"/api/jobs/{j}").json()["status"] == "queued" for j in ahead):
+            assert time.monotonic() < t_end
+            time.sleep(0.1)
+        bad = server.client.post("/api/jobs", json={"preset": "quickstart", "overrides": {"run": {"speed_kmh": 40.0}}})
+        assert bad.status_code == 201, bad.text
+        bad_id = bad.json()["id"]
+        assert server.client.get(f"/api/jobs/{bad_id}").json()["status"] == "queued"
+        page = server.client.get(f"/viz/jobs/{bad_id}/", timeout=120)
+        assert page.status_code == 409, page.text
+        assert "solver.dt" in page.json()["detail"]
+    finally:
+        for j in ahead:
+            server.client.delete(f"/api/jobs/{j}")
+    assert server.wait_for(bad_id)["status"] == "failed"
