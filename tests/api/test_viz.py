@@ -92,7 +92,7 @@ def test_live_viewer_follows_a_running_job(server):
 
     # Long enough (6.75 s simulated, some 4 s of running) that chunks still come after the
     # viewer has been built and the client has connected: with 40 m the job could finish
-    # first, and the client then saw only "succeeded" (3 times in 10 here).
+    # first, and the client then saw only "succeeded" (in 4 of 17 runs here).
     r = server.client.post("/api/jobs", json={"preset": "quickstart", "overrides": {
         "line": {"sections": [{"type": "tangent", "length": 400.0}]}, "run": {"distance": 300.0}}})
     assert r.status_code == 201, r.text
