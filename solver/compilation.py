@@ -90,7 +90,9 @@ SIGNATURES = {
 CHILD_GROUP = ((geometry, "wheelset_contacts"), (system, "_contact_forces"), (creep, "kalker_cij"))
 OWN_GROUP = ((system, "table_at"), (integrator, "_shift_window"), (system, "_elements"), (system, "_track_forces"),
              (integrator, "record_state"), (integrator, "record_flange"))
-GROUPS = {"child": CHILD_GROUP, "own": OWN_GROUP}
+#: The time loop, compiled last (it calls into both groups).
+ADVANCE = (integrator, "advance")
+GROUPS = {"child": CHILD_GROUP, "own": OWN_GROUP, "advance": (ADVANCE,)}
 
 #: Environment switch: ``VTCD_PARALLEL_COMPILE=0`` compiles a cold start in one process.
 PARALLEL_ENV = "VTCD_PARALLEL_COMPILE"
@@ -113,8 +115,7 @@ def is_cached() -> bool:
     Reads the cache index through Numba internals (``Dispatcher._cache``); if they are not
     there (another Numba version) the answer is True, so that nothing is started for
     nothing."""
-    disp = dispatcher((integrator, "advance"))
-    sig = SIGNATURES[(integrator, "advance")]
+    disp, sig = dispatcher(ADVANCE), SIGNATURES[ADVANCE]
     try:
         cache = disp._cache
         key = cache._index_key(sig, disp.targetctx.codegen())
@@ -125,9 +126,8 @@ def is_cached() -> bool:
 
 def compile_group(name: str) -> None:
     """Compile (or load from the cache) every function of group ``name`` of :data:`GROUPS`
-    (``"own"``, ``"child"``) or the time loop (``"advance"``)."""
-    keys = ((integrator, "advance"),) if name == "advance" else GROUPS[name]
-    for key in keys:
+    (``"own"``, ``"child"`` or ``"advance"``)."""
+    for key in GROUPS[name]:
         dispatcher(key).compile(SIGNATURES[key])
 
 
