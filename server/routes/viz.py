@@ -64,9 +64,6 @@ async def _viewer_port(app, job_id: str) -> int:
             return await run_in_threadpool(app.state.viewers.port, job_id, None, (scenario, stream_dir, job_status))
         except RuntimeError as exc:
             raise HTTPException(status.HTTP_409_CONFLICT, detail=f"job {job_id}: {exc}") from None
-        except ValueError as exc:  # the scenario cannot be assembled (AssemblyError): the job will fail so too
-            raise HTTPException(status.HTTP_409_CONFLICT,
-                                detail=f"job {job_id} cannot be shown, its scenario cannot run: {exc}") from None
     d = _results_dir(app, job_id)
     return await run_in_threadpool(app.state.viewers.port, job_id, d)
 

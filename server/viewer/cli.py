@@ -61,11 +61,21 @@ def start_live_viewer(scenario: dict, stream_dir, status, host="127.0.0.1", port
         Returns the job's current stream folder (it changes when a job is retried).
     status : callable
         Returns the job's status (``"running"``, ``"succeeded"``, ...).
+
+    Raises
+    ------
+    RuntimeError
+        The scenario cannot be assembled, or no chunk came before the job ended or within
+        ``first_chunk_timeout``.
     """
     from server.stream import chunk_path, decode_frame
     from server.viewer.scene import RunData
+    from solver.assemble import AssemblyError
 
-    data = RunData.live(scenario)
+    try:
+        data = RunData.live(scenario)
+    except AssemblyError as exc:  # the job fails so too; say why instead of raising an internal error
+        raise RuntimeError(f"its scenario cannot run: {exc}") from None
     seq = [0]
 
     def take_new() -> bool:
