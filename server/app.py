@@ -184,7 +184,9 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app.include_router(schema.router)
     app.include_router(viz.router)
     app.include_router(web.router)
-    # Outermost last: CORS answers preflights before the token check sees them.
+    # Outermost last: CORS answers preflights before the token check sees them, and the
+    # submission fast path, innermost, sees only what the token and size checks let by.
+    app.add_middleware(jobs.SubmissionFastPath, state=app.state)
     app.add_middleware(BodyLimitMiddleware, max_bytes=settings.max_body_bytes)
     if settings.api_token:
         app.add_middleware(TokenMiddleware, token=settings.api_token)

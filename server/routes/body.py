@@ -69,6 +69,12 @@ def parse_json_body(body: bytes):
     return data
 
 
+def is_json_content_type(value: str) -> bool:
+    """Whether a Content-Type header value declares JSON (``application/json``, ``...+json``)."""
+    ctype = value.split(";")[0].strip().lower()
+    return ctype == "application/json" or ctype.endswith("+json")
+
+
 class _JSONBodyRequest(Request):
     async def json(self):
         if not hasattr(self, "_json"):
@@ -86,8 +92,8 @@ class JSONBodyRoute(APIRoute):
 
         async def route_handler(request: Request) -> Response:
             if takes_body:
-                ctype = request.headers.get("content-type", "").split(";")[0].strip().lower()
-                if not (ctype == "application/json" or ctype.endswith("+json")):
+                if not is_json_content_type(request.headers.get("content-type", "")):
+                    ctype = request.headers.get("content-type", "").split(";")[0].strip().lower()
                     raise HTTPException(status.HTTP_415_UNSUPPORTED_MEDIA_TYPE,
                                         detail=f"the body must be JSON sent with Content-Type: application/json "
                                                f"(got {ctype or 'no Content-Type'!r})")

@@ -15,8 +15,8 @@ from starlette.background import BackgroundTask
 from starlette.concurrency import run_in_threadpool
 
 from server.jobs import JobCreate, JobPage, JobPublic, JobStatus, merge, refuse_client_paths, run_presets, to_public
-from server.routes.body import JSONBodyRoute
-from server.routes.deps import ManagerDep, SettingsDep, StoreDep, WsManagerDep, refuse_websocket
+from server.routes.body import JSONBodyRoute, is_json_content_type, parse_json_body
+from server.routes.deps import ManagerDep, StoreDep, WsManagerDep, refuse_websocket
 from server.stream import ChunkFeed, decode_frame, select_frame
 from solver.scenario import ScenarioError, load_scenario
 from solver.scenario.models import did_you_mean
@@ -30,7 +30,7 @@ _NO_RESULTS = {**_NO_JOB, 409: {"description": "the job has no results (it has n
 
 
 def _unprocessable(errors: list[tuple[str, str]], where: str = "scenario") -> HTTPException:
-    return HTTPException(status.HTTP_422_UNPROCESSABLE_ENTITY, detail=[
+    return HTTPException(422, detail=[
         {"loc": ["body", where, *[p for p in path.split(".") if p]], "path": path, "msg": msg, "type": "scenario"}
         for path, msg in errors])
 
@@ -39,7 +39,7 @@ def _scenario_from_request(body: JobCreate) -> tuple[dict, str | None]:
     if body.preset is not None:
         presets = run_presets()
         if body.preset not in presets:
-            raise HTTPException(status.HTTP_422_UNPROCESSABLE_ENTITY, detail=[{
+            raise HTTPException(422, detail=[{
                 "loc": ["body", "preset"], "path": "preset", "type": "preset",
                 "msg": f"unknown preset {body.preset!r}{did_you_mean(body.preset, list(presets))}; "
                        f"see GET /api/presets"}])
@@ -129,10 +129,19 @@ def _results_dir(manager, store, job_id: str) -> Path:
                         422: {"description": "invalid scenario"}, 429: {"description": "queue full"}})
 async def create_job(body: JobCreate, request: Request) -> Response:
     """Queue a simulation: ``{"scenario": {...}}`` or ``{"preset": name, "overrides": {...}}``."""
-    # async on purpose: validation and the insert take about a millisecond, less than a
-    # hop through the thread pool costs under load. The manager and settings come from the
-    # app state directly: FastAPI's dependency resolution was a tenth of a submission.
-    manager, settings = request.app.state.manager, request.app.state.settings
+    # async on purpose: validation and the insert take about half a millisecond, less than
+    # a hop through the thread pool costs under load. A well-formed submission usually
+    # arrives through SubmissionFastPath instead; this route answers the others.
+    return queue_job(request.app.state, body)
+
+
+def queue_job(state, body: JobCreate) -> Response:
+    """Validate ``body``'s scenario, queue it, and answer 201 with the job.
+
+    Raises :class:`HTTPException` (422 scenario, 429 queue full) before anything is stored.
+    ``state`` is the app's state (its ``manager`` and ``settings``).
+    """
+    manager, settings = state.manager, state.settings
     data, preset = _scenario_from_request(body)
     problems, scenario = validate_job_scenario(data, settings)
     if problems:
@@ -150,6 +159,65 @@ async def create_job(body: JobCreate, request: Request) -> Response:
     # (response_model stays for the OpenAPI document).
     return Response(to_public(row).model_dump_json(), status_code=status.HTTP_201_CREATED,
                     media_type="application/json", headers={"Location": f"/api/jobs/{row['id']}"})
+
+
+class SubmissionFastPath:
+    """ASGI middleware that queues a well-formed ``POST /api/jobs`` without FastAPI's
+    request machinery, and hands every other request, and every submission it cannot
+    queue, to the app unchanged.
+
+    Why: FastAPI's routing, dependency solving, body validation and exception wrappers
+    cost about 0.45 ms of the 1.0 ms of CPU that a submission took in the gateway
+    (in process, ``benchmarks/submission_cost.py``), and one event loop takes the
+    submissions of every client, so that share set the load test's latency
+    (docs/service.md). The work itself is the route's: the same JSON reading
+    (:func:`parse_json_body`), the same :class:`JobCreate` and :func:`queue_job`. Anything
+    that would be an error answer (not JSON, invalid body or scenario, queue full) is
+    passed on before anything is stored, with the body replayed, so the route answers
+    it: there is one definition of every answer. Placed inside the token, body-size and
+    CORS middlewares (added first), so their checks come before it.
+    """
+
+    PATH = "/api/jobs"
+
+    def __init__(self, app, state):
+        self.app, self.state = app, state
+
+    async def __call__(self, scope, receive, send):
+        if scope["type"] != "http" or scope["method"] != "POST" or scope["path"] != self.PATH or \
+                not is_json_content_type(_header(scope, b"content-type")):
+            return await self.app(scope, receive, send)
+        messages = []
+        while True:
+            message = await receive()
+            messages.append(message)
+            if message["type"] != "http.request" or not message.get("more_body"):
+                break
+        body = None
+        if message["type"] == "http.request":
+            try:
+                body = JobCreate.model_validate(parse_json_body(b"".join(m.get("body", b"") for m in messages)))
+            except ValueError:  # JSONDecodeError and ValidationError: the route's 422
+                body = None
+        if body is not None:
+            try:
+                response = queue_job(self.state, body)
+            except HTTPException:  # raised before anything is stored: the route answers it
+                pass
+            else:
+                return await response(scope, receive, send)
+
+        async def replay():
+            return messages.pop(0) if messages else await receive()
+
+        await self.app(scope, replay, send)
+
+
+def _header(scope, name: bytes) -> str:
+    for k, v in scope.get("headers", ()):
+        if k == name:
+            return v.decode("latin-1")
+    return ""
 
 
 @router.get("", response_model=JobPage)
@@ -258,7 +326,7 @@ def _export(results_dir: Path, patterns: list[str], fmt: str, data_dir: Path) ->
             try:
                 res = res.select(patterns)
             except ValueError as exc:
-                raise HTTPException(status.HTTP_422_UNPROCESSABLE_ENTITY, detail=[
+                raise HTTPException(422, detail=[
                     {"loc": ["query", "channels"], "msg": str(exc), "type": "value_error"}]) from None
         return tmp, res.save(tmp, formats=(fmt,))[fmt]
     except BaseException:

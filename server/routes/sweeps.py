@@ -31,7 +31,7 @@ _NO_SWEEP = {404: {"description": "no such sweep"}}
 
 def _parameter_problem(path: str, msg: str) -> HTTPException:
     where = ["body", "parameters", *([path] if path else [])]
-    return HTTPException(status.HTTP_422_UNPROCESSABLE_ENTITY, detail=[{
+    return HTTPException(422, detail=[{
         "loc": where, "path": ".".join(["parameters", *([path] if path else [])]), "msg": msg, "type": "sweep"}])
 
 
