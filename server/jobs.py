@@ -194,11 +194,17 @@ def merge(base: Any, patch: Any) -> Any:
     return copy.deepcopy(patch)
 
 
+@functools.lru_cache(maxsize=1)
+def _builtin_profiles() -> dict[str, str]:
+    """{upper-case name: name} of the built-in profiles (package data: read once)."""
+    return {n.upper(): n for n in builtin_names()}
+
+
 def refuse_client_paths(data: dict) -> list[tuple[str, str]]:
     """(path, message) for every place where a client scenario would name a file."""
     problems: list[tuple[str, str]] = []
     wr = data.get("wheel_rail")
-    allowed = {n.upper(): n for n in builtin_names()}
+    allowed = _builtin_profiles()
     if isinstance(wr, dict):
         for key in ("wheel", "rail", "wheel_right", "rail_right"):
             value = wr.get(key)

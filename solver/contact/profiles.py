@@ -806,6 +806,7 @@ def builtin_names(kind: str | None = None) -> list[str]:
     return [name for k, name in _BUILTINS if kind is None or k == kind]
 
 
+@functools.lru_cache(maxsize=1024)  # the job service looks the same few names up on every submission
 def _normalise(name: str) -> str:
     return re.sub(r"[\s\-]+", "_", name.strip()).upper()
 
@@ -906,8 +907,9 @@ def load_profile(spec: str, kind: str) -> Profile:
     """
     if kind not in KINDS:
         raise ProfileError(f"load_profile: kind must be 'wheel' or 'rail', not {kind!r}")
-    path = Path(spec)
-    looks_like_path = path.suffix != "" or "/" in spec or "\\" in spec
+    # A suffix needs a dot: the built-in names, looked up on every scenario validation,
+    # skip pathlib.
+    looks_like_path = "/" in spec or "\\" in spec or ("." in spec and Path(spec).suffix != "")
     if not looks_like_path:
         found = _resolve(spec, kind)
         if found is not None:
@@ -915,6 +917,7 @@ def load_profile(spec: str, kind: str) -> Profile:
         other = _resolve(spec, "rail" if kind == "wheel" else "wheel")
         if other is not None:
             raise ProfileError(f"{spec!r} is a built-in {other[0]} profile, not a {kind} profile")
+    path = Path(spec)
     if path.is_file():
         return read_profile(path, kind=kind)
     if path.is_dir():

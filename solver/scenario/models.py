@@ -851,7 +851,7 @@ class TrackSpec(_ParameterSpec):
 
 def _looks_like_path(text: str) -> bool:
     # The rule of solver.contact.profiles.load_profile: a suffix or a separator.
-    return Path(text).suffix != "" or "/" in text or "\\" in text
+    return "/" in text or "\\" in text or ("." in text and Path(text).suffix != "")
 
 
 def _resolve_path(text: str, info: ValidationInfo) -> str:

@@ -54,8 +54,13 @@ def _check_kind(kind: str) -> None:
         raise PresetError(f"unknown preset kind {kind!r}; use 'vehicle' or 'track'")
 
 
-def _normalise(name: str) -> str:
-    return re.sub(r"[\s\-]+", "_", str(name).strip()).lower()
+def _normalise(name) -> str:
+    return _normalise_text(str(name))
+
+
+@functools.lru_cache(maxsize=1024)  # looked up four times per scenario validation
+def _normalise_text(name: str) -> str:
+    return re.sub(r"[\s\-]+", "_", name.strip()).lower()
 
 
 def preset_names(kind: str) -> list[str]:
