@@ -35,8 +35,9 @@ under 50 ms while the workers are busy, chunk delay under 200 ms.
 The submitters are a few lines of HTTP/1.1 over keep-alive connections (:class:`PostPool`):
 a load generator shares the two cores with the gateway and its latency includes its own
 event loop's turn, so it must cost little next to the server. httpx's client cost 4-7 ms
-of CPU per request here and aiohttp's 1.1-2 ms, against the gateway's 1.5-3 ms per
-submission (docs/service.md).
+of CPU per request here and aiohttp's 1.1-2 ms, against the gateway's 0.9-1.9 ms per
+submission (docs/service.md). ``client_cpu_ms_per_submission`` is the submitters' process
+alone: the streaming clients run in a process of their own (:class:`StreamClients`).
 
 Usage: python benchmarks/load.py [--jobs 200] [--clients 20] [--rate R] [--workers N] [--streams 10]
                                  [--url URL --token T]
@@ -48,13 +49,13 @@ import argparse
 import asyncio
 import gc
 import json
+import multiprocessing
 import os
 import socket
 import struct
 import subprocess
 import sys
 import tempfile
-import threading
 import time
 from pathlib import Path
 from urllib.parse import urlsplit
@@ -138,33 +139,63 @@ class PostPool:
 
 
 class StreamClients:
-    """The streaming clients, on a thread and event loop of their own: they stand for other
-    users than the submitters, so the submitters' turns must not delay what they receive
-    (in one loop a chunk waited for up to 20 submission responses to be handled first)."""
+    """The streaming clients, in a process of their own: they stand for other users than
+    the submitters. In one event loop with the submitters a chunk waited for up to 20
+    submission responses to be handled first; on a thread of the submitters' process
+    they still shared its GIL, so every WebSocket handshake and frame they handled held
+    back the submitters' loop and counted in the submission latency (the streams cost the
+    client 0.1-0.25 ms of CPU per submission).
+
+    :meth:`follow` is cheap (a message to that process); :meth:`finish` returns
+    ``{kind: [(computed_at, delay) [s], ...]}`` of the live frames of every followed job.
+    """
 
     def __init__(self, url: str, headers: dict):
-        self.url, self.headers = url, headers
-        self.loop = asyncio.new_event_loop()
-        self.thread = threading.Thread(target=self.loop.run_forever, name="streams", daemon=True)
-        self.thread.start()
-        self.futures: list = []
+        ctx = multiprocessing.get_context("spawn")
+        self._orders, self._results = ctx.Queue(), ctx.Queue()
+        self.live = ctx.Event()  # set at the first live frame of a job followed as "probe"
+        self._proc = ctx.Process(target=_stream_process, args=(url, headers, self._orders, self._results, self.live),
+                                 name="stream-clients", daemon=True)
+        self._proc.start()
+        self._n = 0
 
-    def follow(self, job_id: str, delays: list, live: threading.Event | None = None) -> None:
-        self.futures.append(asyncio.run_coroutine_threadsafe(
-            _stream(self.url, job_id, self.headers, delays, live), self.loop))
+    def follow(self, job_id: str, kind: str = "job") -> None:
+        self._orders.put(("follow", job_id, kind))
+        self._n += 1
 
-    async def finish(self, cancel: bool) -> None:
-        for f in self.futures if cancel else ():
-            f.cancel()
-        await asyncio.gather(*(asyncio.wrap_future(f) for f in self.futures), return_exceptions=True)
-        self.loop.call_soon_threadsafe(self.loop.stop)
-        self.thread.join(10)
+    async def finish(self, cancel: bool) -> dict:
+        self._orders.put(("finish", cancel))
+        out = await asyncio.to_thread(self._results.get, True, 600)
+        await asyncio.to_thread(self._proc.join, 10)
+        return out
 
     def __len__(self) -> int:
-        return len(self.futures)
+        return self._n
 
 
-async def _stream(url: str, job_id: str, headers: dict, delays: list, live: threading.Event | None = None) -> None:
+def _stream_process(url: str, headers: dict, orders, results, live) -> None:
+    """The streaming clients' process: follow jobs as ordered until "finish"."""
+    gc.collect()
+    gc.freeze()
+
+    async def main() -> dict:
+        delays: dict[str, list] = {}
+        tasks = []
+        while True:
+            order = await asyncio.to_thread(orders.get)
+            if order[0] == "finish":
+                for t in tasks if order[1] else ():
+                    t.cancel()
+                await asyncio.gather(*tasks, return_exceptions=True)
+                return delays
+            _, job_id, kind = order
+            tasks.append(asyncio.create_task(_stream(url, job_id, headers, delays.setdefault(kind, []),
+                                                     live if kind == "probe" else None)))
+
+    results.put(asyncio.run(main()))
+
+
+async def _stream(url: str, job_id: str, headers: dict, delays: list, live=None) -> None:
     """Receive a job's frames; append (computed_at, delay) [s] of each live one."""
     connected = time.time()
     async with websockets.connect(f"{url.replace('http', 'ws')}/api/jobs/{job_id}/stream",
@@ -187,8 +218,6 @@ async def run(url: str, token: str | None, n_jobs: int, n_clients: int, n_stream
     headers = {"Authorization": f"Bearer {token}"} if token else {}
     latencies: list[float] = []
     ids: list[str] = []
-    delays: list[tuple[float, float]] = []
-    probe_delays: list[tuple[float, float]] = []
     streams = StreamClients(url, headers)
     counter = iter(range(n_jobs))
     body = json.dumps(JOB).encode()
@@ -207,7 +236,7 @@ async def run(url: str, token: str | None, n_jobs: int, n_clients: int, n_stream
             ids.append(json.loads(text)["id"])
             # Stream every k-th job; it is queued behind others, so its chunks are live.
             if len(streams) < n_streams and i % max(1, n_jobs // max(1, n_streams)) == 0:
-                streams.follow(ids[-1], delays)
+                streams.follow(ids[-1])
 
         async def closed_loop_client() -> None:
             for i in counter:
@@ -231,9 +260,8 @@ async def run(url: str, token: str | None, n_jobs: int, n_clients: int, n_stream
             if code != 201:
                 raise RuntimeError(f"probe job: HTTP {code}: {text[:300]!r}")
             probe_id = json.loads(text)["id"]
-            live = threading.Event()
-            streams.follow(probe_id, probe_delays, live)
-            if not await asyncio.to_thread(live.wait, 120):
+            streams.follow(probe_id, "probe")
+            if not await asyncio.to_thread(streams.live.wait, 120):
                 raise RuntimeError("the probe job sent no chunk within 120 s")
         burst_start = time.time()
         t0 = time.perf_counter()
@@ -263,7 +291,8 @@ async def run(url: str, token: str | None, n_jobs: int, n_clients: int, n_stream
                 states = {j["id"]: j["status"] for j in page if j["id"] in wanted and j["status"] in FINAL}
                 await asyncio.sleep(0.5)
         wall = time.perf_counter() - t0
-        await streams.finish(cancel=not wait)
+        followed = await streams.finish(cancel=not wait)
+    delays, probe_delays = followed.get("job", []), followed.get("probe", [])
     counts: dict[str, int] = {}
     for s in states.values():
         counts[s] = counts.get(s, 0) + 1
