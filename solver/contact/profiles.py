@@ -895,6 +895,14 @@ def builtin_profile(name: str, *, kind: str | None = None) -> Profile:
     return _make_builtin(*found)
 
 
+def looks_like_path(spec: str) -> bool:
+    """Whether a profile spec names a file rather than a built-in: it has a suffix or a
+    path separator (the rule of :func:`load_profile`)."""
+    # A suffix needs a dot: the built-in names, looked up on every scenario validation,
+    # skip pathlib.
+    return "/" in spec or "\\" in spec or ("." in spec and Path(spec).suffix != "")
+
+
 def load_profile(spec: str, kind: str) -> Profile:
     """A built-in profile by name, or a profile file read with :func:`read_profile` defaults.
 
@@ -907,10 +915,8 @@ def load_profile(spec: str, kind: str) -> Profile:
     """
     if kind not in KINDS:
         raise ProfileError(f"load_profile: kind must be 'wheel' or 'rail', not {kind!r}")
-    # A suffix needs a dot: the built-in names, looked up on every scenario validation,
-    # skip pathlib.
-    looks_like_path = "/" in spec or "\\" in spec or ("." in spec and Path(spec).suffix != "")
-    if not looks_like_path:
+    is_path = looks_like_path(spec)
+    if not is_path:
         found = _resolve(spec, kind)
         if found is not None:
             return _make_builtin(*found)
@@ -922,7 +928,7 @@ def load_profile(spec: str, kind: str) -> Profile:
         return read_profile(path, kind=kind)
     if path.is_dir():
         raise ProfileError(f"{spec}: is a folder, not a {kind} profile file")
-    if looks_like_path:
+    if is_path:
         raise ProfileError(f"{spec}: no such file")
     raise ProfileError(f"{spec!r} is neither a built-in {kind} profile nor a file{_did_you_mean(spec, kind)}")
 

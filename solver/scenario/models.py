@@ -849,11 +849,6 @@ class TrackSpec(_ParameterSpec):
 
 # ------------------------------------------------------------------------------ paths
 
-def _looks_like_path(text: str) -> bool:
-    # The rule of solver.contact.profiles.load_profile: a suffix or a separator.
-    return "/" in text or "\\" in text or ("." in text and Path(text).suffix != "")
-
-
 def _resolve_path(text: str, info: ValidationInfo) -> str:
     path = Path(text).expanduser()
     base = (info.context or {}).get("base_dir") if info is not None else None
@@ -902,10 +897,10 @@ class WheelRailSettings(StrictModel):
     def _check_profile(cls, value, info: ValidationInfo):
         if value is None:
             return value
-        from solver.contact.profiles import load_profile
+        from solver.contact.profiles import load_profile, looks_like_path
 
         kind = "wheel" if info.field_name.startswith("wheel") else "rail"
-        spec = _resolve_path(value, info) if _looks_like_path(value) else value
+        spec = _resolve_path(value, info) if looks_like_path(value) else value
         try:
             load_profile(spec, kind)
         except (ValueError, OSError) as exc:
