@@ -69,9 +69,14 @@ def parse_json_body(body: bytes):
     return data
 
 
-def is_json_content_type(value: str) -> bool:
+def media_type(content_type: str) -> str:
+    """The media type of a Content-Type header value, lower case, without parameters."""
+    return content_type.split(";")[0].strip().lower()
+
+
+def is_json_content_type(content_type: str) -> bool:
     """Whether a Content-Type header value declares JSON (``application/json``, ``...+json``)."""
-    ctype = value.split(";")[0].strip().lower()
+    ctype = media_type(content_type)
     return ctype == "application/json" or ctype.endswith("+json")
 
 
@@ -92,8 +97,9 @@ class JSONBodyRoute(APIRoute):
 
         async def route_handler(request: Request) -> Response:
             if takes_body:
-                if not is_json_content_type(request.headers.get("content-type", "")):
-                    ctype = request.headers.get("content-type", "").split(";")[0].strip().lower()
+                content_type = request.headers.get("content-type", "")
+                if not is_json_content_type(content_type):
+                    ctype = media_type(content_type)
                     raise HTTPException(status.HTTP_415_UNSUPPORTED_MEDIA_TYPE,
                                         detail=f"the body must be JSON sent with Content-Type: application/json "
                                                f"(got {ctype or 'no Content-Type'!r})")

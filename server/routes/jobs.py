@@ -13,6 +13,7 @@ from fastapi import APIRouter, HTTPException, Query, Request, Response, WebSocke
 from fastapi.responses import FileResponse, JSONResponse
 from starlette.background import BackgroundTask
 from starlette.concurrency import run_in_threadpool
+from starlette.datastructures import Headers
 
 from server.jobs import JobCreate, JobPage, JobPublic, JobStatus, merge, refuse_client_paths, run_presets, to_public
 from server.routes.body import JSONBodyRoute, is_json_content_type, parse_json_body
@@ -185,7 +186,7 @@ class SubmissionFastPath:
 
     async def __call__(self, scope, receive, send):
         if scope["type"] != "http" or scope["method"] != "POST" or scope["path"] != self.PATH or \
-                not is_json_content_type(_header(scope, b"content-type")):
+                not is_json_content_type(Headers(scope=scope).get("content-type", "")):
             return await self.app(scope, receive, send)
         messages = []
         while True:
@@ -198,7 +199,7 @@ class SubmissionFastPath:
             try:
                 body = JobCreate.model_validate(parse_json_body(b"".join(m.get("body", b"") for m in messages)))
             except ValueError:  # JSONDecodeError and ValidationError: the route's 422
-                body = None
+                pass
         if body is not None:
             try:
                 response = queue_job(self.state, body)
@@ -211,13 +212,6 @@ class SubmissionFastPath:
             return messages.pop(0) if messages else await receive()
 
         await self.app(scope, replay, send)
-
-
-def _header(scope, name: bytes) -> str:
-    for k, v in scope.get("headers", ()):
-        if k == name:
-            return v.decode("latin-1")
-    return ""
 
 
 @router.get("", response_model=JobPage)
