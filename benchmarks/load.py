@@ -67,8 +67,10 @@ import websockets
 ROOT = Path(__file__).resolve().parent.parent
 # 0.225 s of the quickstart run (10 m at 160 km/h), carbody channels only: a short job.
 JOB = {"preset": "quickstart", "overrides": {"run": {"distance": 10.0}, "solver": {"channels": ["carbody.*"]}}}
-# The probe: 1.35 s of the same run (60 m), streamed while the submissions go in.
-PROBE_JOB = {"preset": "quickstart", "overrides": {"run": {"distance": 60.0}, "solver": {"channels": ["carbody.*"]}}}
+# The probe: 1.35 s of the same run (60 m), streamed while the submissions go in, in
+# chunks of 0.02 s (the default 0.1 s): the burst of 200 submissions can be over in
+# 0.12 s, and with 0.1 s chunks it met no chunk in one of two runs (2026-12-24).
+PROBE_JOB = {"preset": "quickstart", "overrides": {"run": {"distance": 60.0}, "solver": {"channels": ["carbody.*"], "chunk_duration": 0.02}}}
 FINAL = {"succeeded", "failed", "cancelled", "interrupted"}
 
 

@@ -9,10 +9,11 @@ import logging
 import secrets
 from contextlib import asynccontextmanager
 
-from fastapi import FastAPI
+from fastapi import FastAPI, WebSocket
 from fastapi.middleware.cors import CORSMiddleware
 
 from server.routes import health, jobs, presets, schema, sweeps, viz, web
+from server.routes.deps import refuse_websocket
 from server.settings import Settings
 from server.store import JobStore
 from server.worker import JobManager
@@ -184,6 +185,13 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app.include_router(schema.router)
     app.include_router(viz.router)
     app.include_router(web.router)
+
+    @app.websocket("/{path:path}")
+    async def no_such_websocket(websocket: WebSocket, path: str):
+        """Last of all routes: a WebSocket to any other path is refused with a 404 naming
+        it (Starlette's own answer is a bare 403, as for a refused token)."""
+        await refuse_websocket(websocket, 404, f"no WebSocket at /{path}; streams are at "
+                                               f"/api/jobs/{{id}}/stream", 4404)
     # Outermost last: CORS answers preflights before the token check sees them, and the
     # submission fast path, innermost, sees only what the token and size checks let by.
     app.add_middleware(jobs.SubmissionFastPath, state=app.state)

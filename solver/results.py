@@ -456,14 +456,16 @@ class Results:
         Raises
         ------
         ValueError
-            If a pattern matches no channel (the message names it).
+            If a pattern matches no channel (the message names it). A pattern that
+            matches only the time's names (``time``, ``time_s``) is not an error: the
+            time is part of every selection and every file.
         """
         if isinstance(patterns, str):
             patterns = [patterns]
         keep: set[str] = set()
         for p in patterns:
             hit = self.channel_names(p)
-            if not hit:
+            if not hit and not any(fnmatch.fnmatchcase(t, p) for t in _TIME_NAMES):
                 raise ValueError(
                     f"pattern {p!r} matches no channel{_did_you_mean(p, self.channels)}"
                 )

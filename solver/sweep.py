@@ -176,12 +176,11 @@ def _set(data: dict, path: str, value) -> None:
         last = depth == len(keys) - 1
         where = ".".join(keys[:depth]) or "the scenario"
         if isinstance(node, list):
-            try:
-                index = int(key)
-                node[index]
-            except (ValueError, IndexError):
-                raise SweepError(f"{path}: {where} is a list of {len(node)}; {key!r} is not an index into it") \
-                    from None
+            # Digits only: int() also takes "-1" (Python's last element) and "+1".
+            if not (key.isascii() and key.isdigit()) or int(key) >= len(node):
+                span = f"0 to {len(node) - 1}" if node else "it is empty"
+                raise SweepError(f"{path}: {where} is a list of {len(node)}; {key!r} is not an index into it ({span})")
+            index = int(key)
             if last:
                 node[index] = value
             else:

@@ -85,6 +85,11 @@ def test_websocket_refusals_say_why(server):
     assert r.status_code == 404 and b"nope" in r.body
     r = _refusal(f"{ws}/viz/jobs/nope", {"Authorization": f"Bearer {TOKEN}"})
     assert r.status_code == 404 and b"nope" in r.body
+    # A path with no WebSocket route was Starlette's bare 403, as if the token were wrong.
+    for path in ("/api/jobs/nope/strem", "/nowhere"):
+        r = _refusal(f"{ws}{path}", {"Authorization": f"Bearer {TOKEN}"})
+        assert r.status_code == 404 and path.encode() in r.body, (path, r.body)
+    assert _refusal(f"{ws}/nowhere").status_code == 401
 
 
 def test_a_stream_whose_channels_match_nothing_is_closed_saying_so(server):

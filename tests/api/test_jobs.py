@@ -156,6 +156,9 @@ def test_results_in_every_format(server, quickstart_job):
     assert r.status_code == 422
     r = server.client.get(f"{base}/results", params={"channels": "nope.*"})
     assert r.status_code == 422 and "nope" in r.text
+    # The time is in every file; naming it, as the CSV header does, is not an error.
+    r = server.client.get(f"{base}/results", params={"format": "csv", "channels": "time_s,carbody.z"})
+    assert r.status_code == 200 and r.text.splitlines()[0] == "time_s,carbody.z [m]"
 
 
 def test_whole_run_exports_are_kept_and_made_a_few_at_a_time(server):

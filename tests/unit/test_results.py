@@ -160,6 +160,26 @@ def test_channel_names_and_select_by_globs():
         r.select(["carbody.y", "bogie*.y"])
 
 
+@pytest.mark.parametrize("fmt", FORMATS)
+def test_select_takes_the_time_by_name_and_saves_time_alone(tmp_path, fmt):
+    # The time is in every selection and every file, so naming it (as the CSV header
+    # and the npz member name it) is not "a pattern that matches no channel".
+    r = synthetic()
+    assert list(r.select(["time", "carbody.y"]).channels) == ["carbody.y"]
+    assert list(r.select("time_s").channels) == []
+    only_time = r.select("time")
+    path = only_time.save(tmp_path / "run", formats=(fmt,))[fmt]
+    if fmt == "csv":
+        assert path.read_text().splitlines()[0] == "time_s"
+    elif fmt == "mat":
+        assert np.allclose(loadmat(path)["time"].ravel(), r.time)
+    else:
+        back = Results.load(tmp_path / "run")
+        assert back.channels == {} and np.allclose(back.time, r.time)
+    with pytest.raises(ValueError, match="'times'"):
+        r.select("times")
+
+
 # ----------------------------------------------------------------- round trips
 
 

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import csv
 import json
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -69,6 +70,11 @@ def test_a_case_the_scenario_rules_refuse_is_named_before_anything_runs():
         sweep_cases(base, [parse_assignment("run.speed_kmh=1"), parse_assignment("run.speed_kmh=2")])
     with pytest.raises(SweepError, match="not an index"):
         sweep_cases(base, [parse_assignment("line.sections.9.length=10")])
+    # Python's wrap-around and int()'s signs are not indices of a field path.
+    n = len(base.line.sections)
+    for key in ("-1", "+0", "0x0"):
+        with pytest.raises(SweepError, match=rf"'{re.escape(key)}' is not an index into it \(0 to {n - 1}\)"):
+            sweep_cases(base, [parse_assignment(f"line.sections.{key}.length=10")])
     with pytest.raises(SweepError, match="not an object or a list"):
         sweep_cases(base, [parse_assignment("run.speed_kmh.x=10")])
 
