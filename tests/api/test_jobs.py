@@ -6,7 +6,6 @@ import io
 import json
 import struct
 import time
-import zipfile
 from pathlib import Path
 
 import httpx
