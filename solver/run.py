@@ -459,10 +459,16 @@ def static_equilibrium(asm: Assembly, max_iter: int = 30, tol: float = 1e-9):
         # From centred wheelsets first; where Newton walks a bogie toward the wrong rail and
         # ends in a flange cycle there, again from wheelsets shifted toward the rail that
         # the unbalanced lateral load (cant deficiency or excess) pushes them to, first as
-        # they are, then seated on both rails (see _shift_toward_unbalanced_load). Before the
-        # seated guess and the central differences (see _newton), a left-hand curve could be
-        # refused where the same right-hand one started.
-        guesses = ((0.0, False), (OUTWARD_GUESS, False), (OUTWARD_GUESS, True))
+        # they are, then seated on both rails (see _shift_toward_unbalanced_load); last from
+        # the other side, as they are and seated. Before the seated guess and the central
+        # differences (see _newton), a left-hand curve could be refused where the same
+        # right-hand one started. The other side: the curving forces can outweigh a small
+        # cant excess (25 t wagon, R = 800 m, 80 mm cant, 70 km/h, 3.7 km/h under the
+        # balance speed: settled 6.5 mm toward the outer rail), and with numpy 2.4.6 and
+        # scipy 1.17.1 (2026-12-24) the three guesses before ended in one wheelset's
+        # 1 mm two-step cycle in the right-hand curve while the left-hand one settled.
+        guesses = ((0.0, False), (OUTWARD_GUESS, False), (OUTWARD_GUESS, True), (-OUTWARD_GUESS, False),
+                   (-OUTWARD_GUESS, True))
         for k, (shift, seat) in enumerate(guesses):
             q[:], v[:], e[:] = q_start, 0.0, e_start
             _shift_toward_unbalanced_load(m, q, shift, seat)
