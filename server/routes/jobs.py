@@ -214,11 +214,22 @@ class SubmissionFastPath:
         await self.app(scope, replay, send)
 
 
+_LIST_PARAMETERS = ("status", "limit", "offset")
+
+
 @router.get("", response_model=JobPage)
-def list_jobs(store: StoreDep, status_: Annotated[JobStatus | None, Query(alias="status")] = None,
+def list_jobs(store: StoreDep, request: Request, status_: Annotated[JobStatus | None, Query(alias="status")] = None,
               limit: Annotated[int, Query(ge=1, le=500)] = 50,
               offset: Annotated[int, Query(ge=0, le=10**9)] = 0) -> JobPage:
-    """Jobs, newest first."""
+    """Jobs, newest first, ``limit`` of them from ``offset``. An unknown query parameter is
+    a 422 (``?page=2`` answered the first page as if it were asked for)."""
+    unknown = [name for name in request.query_params if name not in _LIST_PARAMETERS]
+    if unknown:
+        raise HTTPException(422, detail=[
+            {"loc": ["query", name], "type": "unknown_parameter",
+             "msg": f"unknown query parameter {name!r}{did_you_mean(name, _LIST_PARAMETERS)}; the list takes "
+                    f"status, limit and offset (a page of `limit` jobs from job `offset`)"}
+            for name in dict.fromkeys(unknown)])
     rows, total = store.list(status=status_.value if status_ else None, limit=limit, offset=offset)
     return JobPage(items=[to_public(r) for r in rows], total=total, limit=limit, offset=offset)
 

@@ -78,6 +78,10 @@ def test_quickstart_succeeds_with_progress(server, quickstart_job):
     page = server.client.get("/api/jobs", params={"status": "succeeded", "limit": 5}).json()
     assert job["id"] in [j["id"] for j in page["items"]] and page["limit"] == 5
     assert all(j["status"] == "succeeded" for j in page["items"])
+    # Paging by a parameter the list does not take was answered as the first page.
+    r = server.client.get("/api/jobs", params={"page": 2, "limt": 5})
+    assert r.status_code == 422 and [e["loc"] for e in r.json()["detail"]] == [["query", "page"], ["query", "limt"]]
+    assert "'limit'" in r.json()["detail"][1]["msg"] and "offset" in r.json()["detail"][0]["msg"]
 
 
 def test_progress_is_reported_while_running(server):
