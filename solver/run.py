@@ -464,9 +464,10 @@ def static_equilibrium(asm: Assembly, max_iter: int = 30, tol: float = 1e-9):
         # differences (see _newton), a left-hand curve could be refused where the same
         # right-hand one started. The other side: the curving forces can outweigh a small
         # cant excess (25 t wagon, R = 800 m, 80 mm cant, 70 km/h, 3.7 km/h under the
-        # balance speed: settled 6.5 mm toward the outer rail), and with numpy 2.4.6 and
-        # scipy 1.17.1 (2026-12-24) the three guesses before ended in one wheelset's
-        # 1 mm two-step cycle in the right-hand curve while the left-hand one settled.
+        # balance speed: settled 6.5 mm toward the outer rail), and on 2026-12-24's machine
+        # and packages (numpy 2.4.6, scipy 1.17.1) the three guesses before ended in one
+        # wheelset's 1 mm two-step cycle in the right-hand curve while the left-hand one
+        # settled (docs/engine.md, Start).
         guesses = ((0.0, False), (OUTWARD_GUESS, False), (OUTWARD_GUESS, True), (-OUTWARD_GUESS, False),
                    (-OUTWARD_GUESS, True))
         for k, (shift, seat) in enumerate(guesses):
