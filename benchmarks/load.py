@@ -9,7 +9,7 @@ waits until every job is final, and prints JSON:
      "lost": n, "submit_latency_ms": {"p50", "p90", "p99", "max"}, "submissions_per_s",
      "client_cpu_ms_per_submission", "gateway_cpu_ms_per_submission",
      "probe_job", "chunk_delay_ms": {"n", "p50", "p99", "max"},
-     "chunk_delay_during_submissions_ms": {...}, "wall_s"}
+     "chunk_delay_during_submissions_ms": {...}, "wall_s", "gateway_log_level"}
 
 Two arrival patterns (``--rate``):
 
@@ -39,8 +39,15 @@ of CPU per request here and aiohttp's 1.1-2 ms, against the gateway's 0.9-1.9 ms
 submission (docs/service.md). ``client_cpu_ms_per_submission`` is the submitters' process
 alone: the streaming clients run in a process of their own (:class:`StreamClients`).
 
+The gateway it starts runs as ``vtcd serve`` does by default, at log level ``info``: uvicorn
+writes an access-log line per request (about 0.2 ms of gateway CPU each here, a third of a
+submission; docs/service.md), to ``gateway.log`` in the temporary data dir. The data dir
+is removed afterwards, unless the run failed (its path is printed then).
+``--gateway-log-level warning`` leaves the access log out (the setting of the runs before
+2026-12-24).
+
 Usage: python benchmarks/load.py [--jobs 200] [--clients 20] [--rate R] [--workers N] [--streams 10]
-                                 [--url URL --token T]
+                                 [--gateway-log-level info] [--url URL --token T]
 """
 
 from __future__ import annotations
@@ -51,6 +58,7 @@ import gc
 import json
 import multiprocessing
 import os
+import shutil
 import socket
 import struct
 import subprocess
@@ -324,6 +332,8 @@ def main() -> None:
                    help="stop after the submissions (latency only; no final states, lost = null)")
     p.add_argument("--no-probe", action="store_true",
                    help="no probe job (by default one longer job is streamed from before the submissions start)")
+    p.add_argument("--gateway-log-level", default="info", choices=["debug", "info", "warning", "error"],
+                   help="log level of the gateway started here (info, the default of vtcd serve, logs every request)")
     p.add_argument("--url")
     p.add_argument("--token")
     a = p.parse_args()
@@ -335,9 +345,10 @@ def main() -> None:
         cmd = [sys.executable, "-m", "server", "--port", str(port), "--data-dir", data]
         if a.workers:
             cmd += ["--workers", str(a.workers)]
-        env = dict(os.environ, VTCD_LOG_LEVEL="warning", VTCD_MAX_QUEUE=str(max(1000, a.jobs)))
+        env = dict(os.environ, VTCD_LOG_LEVEL=a.gateway_log_level, VTCD_MAX_QUEUE=str(max(1000, a.jobs)))
         env.pop("VTCD_API_TOKEN", None)
-        proc = subprocess.Popen(cmd, cwd=ROOT, env=env)
+        log = open(Path(data) / "gateway.log", "w")
+        proc = subprocess.Popen(cmd, cwd=ROOT, env=env, stdout=log, stderr=subprocess.STDOUT)
         t_end = time.monotonic() + 180
         while time.monotonic() < t_end:
             try:
@@ -348,16 +359,25 @@ def main() -> None:
             time.sleep(0.2)
         else:
             proc.kill()
-            raise SystemExit("server did not become ready")
+            raise SystemExit(f"server did not become ready (its log: {data}/gateway.log)")
+    ok = False
     try:
         out = asyncio.run(run(a.url, a.token, a.jobs, a.clients, a.streams, a.rate, wait=not a.no_wait,
                               gateway_pid=proc.pid if proc is not None else None, probe=not a.no_probe))
         out["workers"] = httpx.get(f"{a.url}/health", timeout=5).json()["workers"]
+        if proc is not None:
+            out["gateway_log_level"] = a.gateway_log_level
         print(json.dumps(out, indent=2))
+        ok = True
     finally:
         if proc is not None:
             proc.terminate()
             proc.wait(30)
+            log.close()
+            if ok:
+                shutil.rmtree(data, ignore_errors=True)
+            else:
+                print(f"the gateway's data dir and log are kept in {data}", file=sys.stderr)
 
 
 if __name__ == "__main__":

@@ -28,6 +28,7 @@ def test_load_benchmark_loses_no_job_and_reports_its_percentiles(warm_jit):
     assert 0 < lat["p50"] <= lat["p90"] <= lat["p99"] <= lat["max"]
     assert out["chunk_delay_ms"]["n"] > 0  # the streamed jobs and the probe delivered live chunks
     assert out["gateway_cpu_ms_per_submission"] > 0
+    assert out["gateway_log_level"] == "info"  # as vtcd serve runs by default: an access-log line per request
 
 
 def test_submission_cost_benchmark_submits_through_the_app():
