@@ -40,8 +40,9 @@ submission (docs/service.md). ``client_cpu_ms_per_submission`` is the submitters
 alone: the streaming clients run in a process of their own (:class:`StreamClients`).
 
 The gateway it starts runs as ``vtcd serve`` does by default, at log level ``info``: uvicorn
-writes an access-log line per request (about 0.2 ms of gateway CPU each here, a third of a
-submission; docs/service.md), to ``gateway.log`` in the temporary data dir. The data dir
+writes an access-log line per request (0-0.3 ms of gateway CPU each here, 0.13 ms on
+average over five alternating pairs, about a fifth of a submission; docs/service.md), to
+``gateway.log`` in the temporary data dir. The data dir
 is removed afterwards, unless the run failed (its path is printed then).
 ``--gateway-log-level warning`` leaves the access log out (the setting of the runs before
 2026-12-24).
