@@ -314,14 +314,15 @@ class _TrackRates:
 
 
 #: Second starting guess of the wheelsets' lateral shift on a curve [m]: toward the rail
-#: the unbalanced lateral load pushes them to, short of the flange root (~9 mm for LMA).
+#: the unbalanced lateral load pushes them to, short of the flange root (~9 mm for LMA);
+#: the last guesses take it toward the other rail.
 OUTWARD_GUESS = 5e-3
 
 
 def _shift_toward_unbalanced_load(m, q, shift, seat=True):
     """Shift each wheelset by ``shift`` toward the side of the unbalanced lateral load
     g sin(phi_t) - V^2 kappa cos(phi_t) of its frame (the body load of the kernel), seated
-    on both rails.
+    on both rails; a negative ``shift`` moves it toward the other side.
 
     A wheelset shifted at constant height and roll climbs its rolling-radius slope on one
     rail and leaves the other (on LMA / CHN60 a 5 mm shift puts about six times the wheel
