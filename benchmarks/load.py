@@ -17,8 +17,8 @@ Two arrival patterns (``--rate``):
   answered. Twenty requests are always in flight, so by Little's law the latency is
   ``clients / throughput``: this measures how many submissions per second the gateway
   takes, not what a user waits at a given load.
-* open loop (``--rate R``): submissions arrive as a Poisson stream of R per second in all
-  (each client R/C), whatever the answers do. The latency counts from the moment a
+* open loop (``--rate R``): submissions arrive as one Poisson stream of R per second (the
+  i-th arrival sent by client i mod C), whatever the answers do. The latency counts from the moment a
   submission was due, so a client that falls behind adds its lag (no coordinated
   omission).
 
@@ -253,11 +253,10 @@ async def run(url: str, token: str | None, n_jobs: int, n_clients: int, n_stream
             for i in counter:
                 await submit(i, time.perf_counter())
 
-        async def open_loop_client(gaps: np.ndarray, first: int) -> None:
-            due = time.perf_counter()
+        async def open_loop_client(offsets: np.ndarray, first: int, start: float) -> None:
             pending = []
-            for k, gap in enumerate(gaps):
-                due += gap
+            for k, offset in enumerate(offsets):
+                due = start + offset
                 await asyncio.sleep(max(0.0, due - time.perf_counter()))
                 pending.append(asyncio.create_task(submit(first + k * n_clients, due)))
             await asyncio.gather(*pending)
@@ -279,9 +278,12 @@ async def run(url: str, token: str | None, n_jobs: int, n_clients: int, n_stream
         if rate is None:
             await asyncio.gather(*(closed_loop_client() for _ in range(n_clients)))
         else:
-            shares = [len(range(c, n_jobs, n_clients)) for c in range(n_clients)]
-            await asyncio.gather(*(open_loop_client(rng.exponential(n_clients / rate, size=m), c)
-                                   for c, m in enumerate(shares)))
+            # One Poisson stream of `rate` in all, its i-th arrival sent by client i mod C
+            # (a stream per client, each with its share of the jobs, ran out unevenly: the
+            # last arrivals came at a falling rate, about half the offered one on average).
+            due = np.cumsum(rng.exponential(1.0 / rate, size=n_jobs))
+            start = time.perf_counter()
+            await asyncio.gather(*(open_loop_client(due[c::n_clients], c, start) for c in range(n_clients)))
         submit_wall = time.perf_counter() - t0
         burst_end = time.time()
         client_cpu = time.process_time() - cpu0
