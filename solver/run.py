@@ -146,7 +146,7 @@ def _static_jacobian(m, w, probe, geo_out, rail_probe, q, v, e, x_w0, u, acc, ed
     return res0, jac
 
 
-def _newton(asm, work, q, v, e, x_w0, u, ws_cols, max_iter, tol, stage, central=False):
+def _newton(asm, work, q, v, e, x_w0, u, ws_cols, max_iter, tol, stage, central=False, damp_cycles=False):
     """Newton's method on the steady equations; updates q, v, e in place and returns
     (iterations, largest residual).
 
@@ -164,6 +164,13 @@ def _newton(asm, work, q, v, e, x_w0, u, ws_cols, max_iter, tol, stage, central=
     instead of one evaluation per unknown and a factorisation, ~0.4 s for the 1500-DOF
     model); otherwise it is evaluated afresh. Near the solution a chord step converges
     linearly at the rate of the Jacobian's change, so the test decides at every step.
+
+    ``damp_cycles``: scale each step by a trust factor that halves whenever the step
+    reverses the last one (their dot product, each scaled by the stall band, is negative)
+    and grows by a quarter otherwise, up to 1. A Newton that overshoots across a kink of
+    the contact geometry in turn from either side (a two- or four-step cycle of 0.04-0.2
+    mm) then closes in on the kink until the stall band below ends it. Used only to retry
+    a stage that did not converge without it (``static_equilibrium``).
 
     ``central``: central instead of forward differences in the Jacobian (twice the force
     evaluations). A forward difference moves every unknown toward +y, so a curve and its
@@ -184,6 +191,7 @@ def _newton(asm, work, q, v, e, x_w0, u, ws_cols, max_iter, tol, stage, central=
     step = np.zeros(u.size)
     res0 = np.zeros(u.size)
     small = 0
+    trust, prev_scaled = 1.0, None
 
     def trial(x, scale):
         u.put(x, q, v, e)
@@ -222,6 +230,15 @@ def _newton(asm, work, q, v, e, x_w0, u, ws_cols, max_iter, tol, stage, central=
         if spin_step * factor > max_spin_step:
             factor = max_spin_step / spin_step
         step *= factor
+        if damp_cycles:
+            # Scaled by the unknowns' stall band so that displacements and spin rates compare.
+            scaled = step / u.stall
+            if prev_scaled is not None and float(scaled @ prev_scaled) < 0.0:
+                trust *= 0.5
+            else:
+                trust = min(1.0, 1.25 * trust)
+            prev_scaled = scaled
+            step *= trust
         x0 = u.get(q, v, e)
         before = float(np.linalg.norm(res0 * scale))
         limit = 2.0 * before
@@ -401,11 +418,20 @@ def static_equilibrium(asm: Assembly, max_iter: int = 30, tol: float = 1e-9):
       rates (and the damper forces they cause) and the yaw acceleration V^2 dkappa/ds; the
       bodies' rates V dq/ds of the real run are left out, so a small transient remains.
 
+    * on a curve, where the whole system's Newton does not converge from the rigid-rail
+      state (a cycle across a contact-point jump of the rear wheelsets near the flange
+      root: 25 t wagon and high-speed car, R = 800 m, 80 mm cant, 60 km/h), it is run
+      again from there with damped cycles (see ``_newton``), and ``info["damped"]`` is
+      True. The state it ends in is a kink of the contact geometry, settled to the stall
+      band (10 um) rather than to Newton's step tolerance; a run from it moves by at most
+      0.02 mm and 0.01 mrad in its first 0.5 s (tests/validation/test_engine_validation.py).
+
     Returns
     -------
     (q, e, v, info) : the displacements, the internal damper states, the velocities (zero
     but for the wheelset spin perturbation rates and, on a curve, the track's) and a dict
-    with the Newton iteration counts and the final residual.
+    with the Newton iteration counts, the final residual and ``damped`` (whether the
+    last stage needed the damped retry).
     """
     # Everything below (the Newton helpers read asm.model) sees the friction-free model.
     asm = _replace_fields(asm, model=_friction_free(asm.model))
@@ -442,7 +468,7 @@ def static_equilibrium(asm: Assembly, max_iter: int = 30, tol: float = 1e-9):
         for b in range(nb):
             q[BODY_DOF * b + 1] += guess[b]
     work = (w, probe, geo_out, rail_probe, np.zeros(n_dof), np.zeros(max(n_int, 1))[:n_int])
-    info = {"iterations": 0, "residual": None}
+    info = {"iterations": 0, "residual": None, "damped": False}
     where = _line_under_car(m)
     if where == "changing":
         span = m.run[RUN_S0] + np.array([m.body_x.min(), m.body_x.max()])
@@ -485,8 +511,17 @@ def static_equilibrium(asm: Assembly, max_iter: int = 30, tol: float = 1e-9):
     idx = np.nonzero(active)[0].astype(np.int64)
     u = _unknowns(m, asm, idx, spin, n_int, curved)
     ws_cols = np.searchsorted(idx, BODY_DOF * m.ws_body)
-    info["iterations"], info["residual"] = _newton(asm, work, q, v, e, x_w0, u, ws_cols, max_iter, tol,
-                                                   "vehicle and track")
+    q_rigid, v_rigid, e_rigid = q.copy(), v.copy(), e.copy()
+    try:
+        info["iterations"], info["residual"] = _newton(asm, work, q, v, e, x_w0, u, ws_cols, max_iter, tol,
+                                                       "vehicle and track")
+    except SimulationError:
+        if not curved:
+            raise
+        q[:], v[:], e[:] = q_rigid, v_rigid, e_rigid
+        info["iterations"], info["residual"] = _newton(asm, work, q, v, e, x_w0, u, ws_cols, 2 * max_iter, tol,
+                                                       "vehicle and track", damp_cycles=True)
+        info["damped"] = True
     return q, e, v, info
 
 

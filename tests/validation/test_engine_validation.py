@@ -230,6 +230,39 @@ def test_a_start_inside_a_left_curve_settles_as_the_mirror_image_of_the_right_cu
     np.testing.assert_allclose(left[:, 1], -right[:, 1], rtol=0, atol=1e-6)
 
 
+@pytest.mark.validation
+@pytest.mark.parametrize("preset", ["zhai_freight_25t_axle_load", "zhai_passenger_highspeed"])
+def test_a_start_whose_newton_cycles_across_a_contact_kink_settles_and_stays(preset):
+    """R = 800 m, 80 mm cant, 60 km/h (13.7 km/h under the balance speed), the car inside
+    the curve: the whole system's Newton ended in a two-step (wagon) or four-step (high-speed
+    car) cycle of 0.04-0.2 mm across a contact-point jump of the rear wheelsets near the
+    flange root, and the start was refused in both directions. The damped retry
+    (solver.run.static_equilibrium) settles it at the kink; checked as the start test above
+    checks a start (closed form: a steady state does not move), over the first 0.5 s no
+    wheelset moves by more than 0.1 mm or yaws by more than 0.02 mrad, and the left- and
+    right-hand curves settle to mirror images within the 10 um stall band that ends the
+    damped retry (10 urad for the yaws)."""
+    first = {}
+    for direction in ("left", "right"):
+        doc = curve_start_scenario(150.0, 0.5, [
+            {"type": "tangent", "length": 20.0}, {"type": "transition", "length": 30.0},
+            {"type": "curve", "length": 300.0, "radius": 800.0, "cant": 0.08, "direction": direction}]).model_dump()
+        doc["vehicle"] = {"preset": preset}
+        doc["run"]["speed_kmh"] = 60.0
+        doc["solver"]["dt"] = 2.5e-5  # within both presets' time-step limits
+        r = simulate(load_scenario(doc))
+        assert r.metadata["static_equilibrium"]["damped"], "the case no longer needs the damped retry"
+        first[direction] = []
+        for j in range(1, 5):
+            y, yaw = r.channels[f"wheelset{j}.y"], r.channels[f"wheelset{j}.yaw"]
+            assert np.abs(y - y[0]).max() < 0.1e-3, f"{direction}: wheelset {j} y transient"
+            assert np.abs(yaw - yaw[0]).max() < 0.02e-3, f"{direction}: wheelset {j} yaw transient"
+            first[direction].append((y[0], yaw[0]))
+    left, right = np.array(first["left"]), np.array(first["right"])
+    assert np.all(left[:, 0] > 4e-3), f"left curve: wheelsets toward the outer (+y) rail, {left[:, 0]}"
+    np.testing.assert_allclose(left, -right, rtol=0, atol=1e-5)
+
+
 def test_run_starting_in_a_transition_is_refused_with_the_reason():
     """A start with the car where the curvature or cant changes (here: the rear wheelsets in
     the transition, the front ones in the curve) is refused with the positions and the
