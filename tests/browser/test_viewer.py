@@ -5,6 +5,7 @@ they are hidden), and flange-gap labels and the page's gap table show numbers.""
 from __future__ import annotations
 
 import re
+import time
 
 import numpy as np
 import pytest
@@ -59,6 +60,30 @@ def _changed(a, b):
     return int((np.abs(a - b).max(axis=2) > 40).sum())
 
 
+def _settled(page, path, timeout_s=60.0):
+    """The canvas once two screenshots in a row are the same (the scene has arrived and
+    been drawn), or the last one after ``timeout_s``."""
+    shot = _pixels(page, path)
+    t_end = time.monotonic() + timeout_s
+    while time.monotonic() < t_end:
+        again = _pixels(page, path)
+        if _changed(shot, again) == 0:
+            return again
+        shot = again
+    return shot
+
+
+def _until_changed(page, path, reference, least, timeout_s=60.0):
+    """The canvas once more than ``least`` pixels differ from ``reference`` (a change sent
+    to the browser over viser's WebSocket is drawn some frames later; a screenshot taken
+    at once could still show the old scene), or the last one after ``timeout_s``."""
+    t_end = time.monotonic() + timeout_s
+    while True:
+        shot = _pixels(page, path)
+        if _changed(reference, shot) > least or time.monotonic() > t_end:
+            return shot
+
+
 def test_viewer_renders_wheelset_patches_and_gaps(viewer, page, artifacts):
     scene = viewer.run_scene
     scene.show(scene.t.size // 2)
@@ -80,15 +105,15 @@ def test_viewer_renders_wheelset_patches_and_gaps(viewer, page, artifacts):
     assert len(re.findall(r"\d+\.\d mm", table.inner_text())) == 8, table.inner_text()
     assert "exaggeration" in page.inner_text("body")
 
-    full = _pixels(page, artifacts / "viewer.png")
+    full = _settled(page, artifacts / "viewer.png")
     small = full[::8, ::8].reshape(-1, 3)
     assert len({tuple(p) for p in small}) > 50, "the canvas is (nearly) one colour"
 
     scene.show_patches.value = False
-    no_patch = _pixels(page, artifacts / "viewer-no-patches.png")
+    no_patch = _until_changed(page, artifacts / "viewer-no-patches.png", full, 30)
     scene.show_patches.value = True
     scene.show_wheelsets.value = False
-    no_ws = _pixels(page, artifacts / "viewer-no-wheelsets.png")
+    no_ws = _until_changed(page, artifacts / "viewer-no-wheelsets.png", full, 5000)
     scene.show_wheelsets.value = True
     assert _changed(full, no_patch) > 30, "no contact patch in the picture"
     assert _changed(full, no_ws) > 5000, "no wheelset in the picture"
