@@ -228,7 +228,7 @@ def list_jobs(store: StoreDep, request: Request, status_: Annotated[JobStatus | 
         raise HTTPException(422, detail=[
             {"loc": ["query", name], "type": "unknown_parameter",
              "msg": f"unknown query parameter {name!r}{did_you_mean(name, _LIST_PARAMETERS)}; the list takes "
-                    f"status, limit and offset (a page of `limit` jobs from job `offset`)"}
+                    f"{', '.join(_LIST_PARAMETERS)} (a page of `limit` jobs from job `offset`)"}
             for name in dict.fromkeys(unknown)])
     rows, total = store.list(status=status_.value if status_ else None, limit=limit, offset=offset)
     return JobPage(items=[to_public(r) for r in rows], total=total, limit=limit, offset=offset)
