@@ -163,6 +163,18 @@ def curve_start_scenario(start, duration, sections=None):
     })
 
 
+def curve_800_start(preset, direction, start, speed_kmh, duration, dt):
+    """:func:`curve_start_scenario` with the vehicle ``preset`` on 20 m of tangent, a 30 m
+    transition and 300 m of an R = 800 m, 80 mm cant curve turning to ``direction``."""
+    doc = curve_start_scenario(start, duration, [
+        {"type": "tangent", "length": 20.0}, {"type": "transition", "length": 30.0},
+        {"type": "curve", "length": 300.0, "radius": 800.0, "cant": 0.08, "direction": direction}]).model_dump()
+    doc["vehicle"] = {"preset": preset}
+    doc["run"]["speed_kmh"] = speed_kmh
+    doc["solver"]["dt"] = dt
+    return load_scenario(doc)
+
+
 #: Engine, examples/scenarios/paper_curve_R1000.toml run from tangent through the curve:
 #: wheelset lateral shift, mean over the circular curve [m] (docs/engine.md, section 4.1 row).
 R1000_THROUGH_RUN_Y = (9.09e-3, 6.31e-3, 7.24e-3, 4.39e-3)
@@ -215,13 +227,8 @@ def test_a_start_inside_a_left_curve_settles_as_the_mirror_image_of_the_right_cu
 
     states = {}
     for direction in ("left", "right"):
-        doc = curve_start_scenario(start, 0.01, [
-            {"type": "tangent", "length": 20.0}, {"type": "transition", "length": 30.0},
-            {"type": "curve", "length": 300.0, "radius": 800.0, "cant": 0.08, "direction": direction}]).model_dump()
-        doc["vehicle"] = {"preset": preset}
-        doc["run"]["speed_kmh"] = speed_kmh
-        doc["solver"]["dt"] = 1e-5  # statics only; within every preset's time-step limit
-        asm = assemble(load_scenario(doc))
+        # statics only: dt within every preset's time-step limit
+        asm = assemble(curve_800_start(preset, direction, start, speed_kmh, 0.01, 1e-5))
         q = static_equilibrium(asm)[0]
         states[direction] = np.array([[q[BODY_DOF * b], q[BODY_DOF * b + DOF_YAW]] for b in asm.model.ws_body])
     left, right = states["left"], states["right"]
@@ -244,13 +251,7 @@ def test_a_start_whose_newton_cycles_across_a_contact_kink_settles_and_stays(pre
     damped retry (10 urad for the yaws)."""
     first = {}
     for direction in ("left", "right"):
-        doc = curve_start_scenario(150.0, 0.5, [
-            {"type": "tangent", "length": 20.0}, {"type": "transition", "length": 30.0},
-            {"type": "curve", "length": 300.0, "radius": 800.0, "cant": 0.08, "direction": direction}]).model_dump()
-        doc["vehicle"] = {"preset": preset}
-        doc["run"]["speed_kmh"] = 60.0
-        doc["solver"]["dt"] = 2.5e-5  # within both presets' time-step limits
-        r = simulate(load_scenario(doc))
+        r = simulate(curve_800_start(preset, direction, 150.0, 60.0, 0.5, 2.5e-5))  # dt: both presets' limits
         assert r.metadata["static_equilibrium"]["damped"], "the case no longer needs the damped retry"
         first[direction] = []
         for j in range(1, 5):
